@@ -1,0 +1,24 @@
+"""User-facing errors: each carries one line that the command line prints instead of a traceback."""
+
+
+class FggrlError(Exception):
+    """An error a user can act on. ``exit_code`` is what the command line exits with."""
+
+    exit_code = 1
+
+
+class SpecError(FggrlError):
+    """A malformed or inconsistent spec: names the file and the key."""
+
+    exit_code = 2
+
+    def __init__(self, file, key: str, problem: str):
+        self.file, self.key, self.problem = str(file), key, problem
+        where = f"{self.file}: {key}: " if key else f"{self.file}: "
+        super().__init__(where + problem)
+
+
+class UsageError(FggrlError):
+    """A bad argument on the command line (unknown speed, malformed state string...)."""
+
+    exit_code = 2

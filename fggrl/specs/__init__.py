@@ -1,0 +1,1 @@
+"""Loading and validating the declarative specs (robot, learning, experiments, sweeps)."""

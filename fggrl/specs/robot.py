@@ -1,0 +1,57 @@
+"""The robot spec (specs/ea308.toml): stability geometry as data, validated."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fggrl.errors import SpecError
+from fggrl.model.geometry import Leg, Robot
+from fggrl.model.stepping import LANDING_RULES
+from fggrl.specs.paths import spec_path
+from fggrl.specs.schema import Field, ListOf, load
+
+LEG_SCHEMA = {
+    "number": Field(int, minimum=1, maximum=6),
+    "name": Field(str),
+    "side": Field(str, choices=("left", "right")),
+    "row": Field(str, choices=("rear", "middle", "front")),
+    "x_cm": Field(float),
+    "y_cm": Field(float),
+}
+
+ROBOT_SCHEMA = {
+    "name": Field(str),
+    "unit_cm": Field(float, minimum=1e-6),
+    "min_margin_cm": Field(float),
+    "nominal_margin_cm": Field(float),
+    "landing_rule": Field(str, required=False, default="touchdown-then-retract", choices=LANDING_RULES),
+    "legs": Field(ListOf(LEG_SCHEMA, min_len=6, max_len=6)),
+    # optional table for the serial robot's hardware (kinematics, servos); validated by fggrl.hardware
+    "hardware": Field(dict, required=False, default=None),
+}
+
+
+def _check(data: dict, path: Path) -> None:
+    numbers = [leg["number"] for leg in data["legs"]]
+    for want in range(1, 7):
+        if want not in numbers:
+            raise SpecError(path, "legs", f"missing leg {want} (legs are numbered 1..6 clockwise)")
+    for i, leg in enumerate(data["legs"]):
+        if leg["number"] != i + 1:
+            raise SpecError(path, f"legs[{i}].number", f"expected leg {i + 1} here (list legs in order 1..6)")
+        x = leg["x_cm"]
+        if (leg["side"] == "left" and x >= 0) or (leg["side"] == "right" and x <= 0):
+            raise SpecError(path, f"legs[{i}].x_cm",
+                            f"a {leg['side']} leg needs x_cm {'< 0' if leg['side'] == 'left' else '> 0'}, got {x}")
+    for side in ("left", "right"):
+        if not any(leg["side"] == side for leg in data["legs"]):
+            raise SpecError(path, "legs", f"no leg on the {side} side")
+
+
+def load_robot(path: Path | str | None = None) -> Robot:
+    path = spec_path(path, "ea308.toml")
+    data = load(path, ROBOT_SCHEMA, _check)
+    legs = tuple(Leg(**leg) for leg in data["legs"])
+    return Robot(name=data["name"], unit_cm=data["unit_cm"], min_margin_cm=data["min_margin_cm"],
+                 nominal_margin_cm=data["nominal_margin_cm"], landing_rule=data["landing_rule"],
+                 legs=legs, source=str(path), raw=data)
