@@ -111,3 +111,24 @@ def build_tables(robot: Robot) -> Tables:
     t.good_lookup = {v: speeds[v].good.astype(np.uint8).tobytes() for v in SPEEDS}
     t.margins_with_deficient(())
     return t
+
+
+class SuccessorSets:
+    """Successor sets of visited states, built on demand and kept (the hot paths ask often)."""
+
+    def __init__(self, tables: Tables):
+        self.tables = tables
+        self._cache: dict[tuple[int, int, bool], frozenset[int]] = {}
+
+    def get(self, state: int, v: int, good_only: bool) -> frozenset[int]:
+        key = (state, v, good_only)
+        s = self._cache.get(key)
+        if s is None:
+            from fggrl.model.stepping import successors
+
+            succ = successors(state, v, self.tables.rule)
+            if good_only:
+                good = self.tables.good_lookup[v]
+                succ = [q for q in succ if good[q]]
+            s = self._cache[key] = frozenset(succ)
+        return s

@@ -1,0 +1,91 @@
+"""One FGGRL episode as a tight loop over the model and learning layers (DESIGN section 5).
+
+The event-driven supervisor (fggrl.runtime) runs the same rules through its machines; for the
+same seed both give the same trajectory, step for step (tests/test_differential.py).
+"""
+
+from __future__ import annotations
+
+from fggrl.episode import Setup, StepRecord
+from fggrl.fsg import NotGood
+from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1
+from fggrl.model.geometry import EPS
+from fggrl.rng import uniforms_for
+
+
+def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None) -> list[StepRecord]:
+    tables, L, exp, robot = setup.tables, setup.learning, setup.experiment, setup.robot
+    uniform = uniforms_for(seed)
+    table = UtilityTable(L)
+    select = Selector(tables, L, table, uniform, setup.successor_sets)
+    six_margin = tables.margins_with_deficient(())[1]
+    good = tables.good_lookup
+    min_margin = robot.min_margin_cm - EPS
+    nominal, slowdown_r = robot.nominal_margin_cm, L.slowdown_reward
+    from_initial = L.reading("five_legged_start") == "from-initial"
+    fall_reward = L.reading("fall_distributes_reward")
+
+    records: list[StepRecord] = []
+    p, five, v_cmd = INITIAL, False, None
+    current_epoch = None
+    n_steps = steps or exp.total_steps
+    for step in range(1, n_steps + 1):
+        epoch = exp.epoch_at(step)
+        if epoch is not current_epoch:
+            current_epoch = epoch
+            margins = tables.margins_with_deficient(epoch.deficient_legs)[1]
+            if not (epoch.keep_speed_until_first_fall and not five and v_cmd is not None):
+                v_cmd = epoch.speed
+        attempts = falls = 0
+        q = source = None
+        if not five:
+            if good[v_cmd][p]:
+                v = v_cmd
+                q, source = select.six_legged(p, v)
+            else:  # section 4.3: slow down to v = 1 until the state is good at the commanded speed
+                v = 1
+                q, source = select.slowdown(p)
+            m = margins[q]
+            if m is not None and m >= min_margin:
+                r = reward_eq1(six_margin[q], v, v_cmd, nominal, slowdown_r)
+                table.end_of_iteration((p, q), r)
+                records.append(StepRecord(episode, step, epoch.name, "six", p, q, v_cmd, v, source, m, r, 1, 0,
+                                          table.n_memorized_states(), table.n_transitions))
+                p = q
+                continue
+            # the first fall: the robot learns there is a stability problem (section 6, epoch E)
+            attempts = falls = 1
+            table.remove_transition(p, q)
+            if fall_reward:
+                table.fall_reward()
+            five, v_cmd = True, epoch.speed
+            if from_initial:
+                attempts = L.attempts
+        v = L.five_speed
+        while attempts < L.attempts:  # section 5, Steps 1-5
+            attempts += 1
+            try:
+                q, source = select.five_legged(p)
+            except NotGood:  # no successor can be generated: give up at once
+                attempts = L.attempts
+                continue
+            m = margins[q]
+            if m is not None and m >= min_margin:
+                r = L.stable_reward  # Eq. (5)
+                table.end_of_iteration((p, q), r)
+                records.append(StepRecord(episode, step, epoch.name, "five", p, q, v_cmd, v, source, m, r,
+                                          attempts, falls, table.n_memorized_states(), table.n_transitions))
+                p = q
+                break
+            falls += 1
+            table.remove_transition(p, q)
+            if fall_reward:
+                table.fall_reward()
+        else:  # Step 6: give up, reinitialise
+            r = L.give_up_reward
+            table.end_of_iteration(None, r, reset=True)
+            records.append(StepRecord(episode, step, epoch.name, "five", p, INITIAL, v_cmd, v, "reset",
+                                      margins[INITIAL], r, attempts, falls, table.n_memorized_states(),
+                                      table.n_transitions))
+            p = INITIAL
+    return records

@@ -1,0 +1,4 @@
+"""One module per group of subcommands; each defines ``add_parsers(subparsers)``.
+
+Keep imports here light: heavy modules are imported inside the handlers, so that start-up stays fast.
+"""

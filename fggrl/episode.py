@@ -1,0 +1,106 @@
+"""What one episode is made of and how it is judged (section 6), shared by every engine.
+
+``Setup`` bundles the specs of a run; ``StepRecord`` is one step as the public ``/fggrl/step``
+topic records it; ``judge`` applies the success criteria of section 6.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+from fggrl.model.geometry import Robot
+from fggrl.model.state import decode
+from fggrl.model.tables import SuccessorSets, Tables, build_tables
+from fggrl.specs.experiment import Epoch, Experiment, load_experiment, resolve
+from fggrl.specs.learning import Learning, load_learning
+from fggrl.specs.robot import load_robot
+
+SOURCES = ("memorized-transition", "memorized-state", "fsg", "reset")
+
+
+@dataclass(slots=True)
+class StepRecord:
+    episode: int
+    step: int  # 1-based
+    epoch: str
+    legs: str  # "six" or "five"
+    state: int  # P(n), a state code
+    next: int  # P(n+1)
+    v_commanded: int
+    v_used: int
+    source: str
+    margin: float | None  # quasi-static margin of next, deficient legs removed; None if a side has no support
+    reward: float
+    attempts: int
+    falls: int
+    memorized_states: int
+    memorized_transitions: int
+
+    def message(self) -> dict:
+        """The ``/fggrl/step`` message: states as six ints."""
+        d = asdict(self)
+        d["state"], d["next"] = list(decode(self.state)), list(decode(self.next))
+        return d
+
+
+@dataclass
+class Setup:
+    """The specs of one run and what is derived from them once."""
+
+    robot: Robot
+    learning: Learning
+    experiment: Experiment
+    paths: dict[str, str] = field(default_factory=dict)
+
+    @cached_property
+    def tables(self) -> Tables:
+        return build_tables(self.robot)
+
+    @cached_property
+    def successor_sets(self) -> SuccessorSets:
+        return SuccessorSets(self.tables)
+
+    @classmethod
+    def load(cls, experiment: str | Path | None = None, robot: str | Path | None = None,
+             learning: str | Path | None = None) -> "Setup":
+        exp = load_experiment(experiment)
+        robot_path = Path(robot) if robot else resolve(exp, exp.robot_path)
+        learning_path = Path(learning) if learning else resolve(exp, exp.learning_path)
+        return cls(load_robot(robot_path), load_learning(learning_path), exp,
+                   {"experiment": exp.source, "robot": str(robot_path), "learning": str(learning_path)})
+
+
+def epoch_records(records: list[StepRecord], epoch: Epoch) -> list[StepRecord]:
+    return [r for r in records if epoch.first_step <= r.step <= epoch.last_step]
+
+
+def epoch_succeeded(records: list[StepRecord], epoch: Epoch, learning: Learning) -> bool:
+    """Section 6: A and C if the margin exceeds 6 cm at each of the last ten steps; E if the last ten
+    steps are all stable five-legged steps. The readings of the learning spec choose among the
+    other ways the text can be read."""
+    s = epoch.success
+    last = epoch_records(records, epoch)[-s.last_steps:]
+    if len(last) < s.last_steps:
+        return False
+    if s.kind == "margin-above":
+        margins = [r.margin for r in last]
+        if any(m is None for m in margins):
+            return False
+        if learning.reading("success_margin") == "mean":
+            return sum(margins) / len(margins) > s.margin_cm
+        return all(m > s.margin_cm for m in margins)
+    mode = learning.reading("five_legged_success")
+    if mode == "no-fall":
+        return all(r.falls == 0 for r in last)
+    if mode == "no-reset":
+        return all(r.source != "reset" for r in last)
+    return all(r.legs == "five" and r.attempts == 1 and r.source != "reset" for r in last)
+
+
+def judge(records: list[StepRecord], setup: Setup) -> dict[str, bool]:
+    """Success per epoch with a criterion, and ``all`` of them together."""
+    out = {e.name: epoch_succeeded(records, e, setup.learning) for e in setup.experiment.criteria}
+    out["all"] = all(out.values())
+    return out

@@ -1,0 +1,287 @@
+"""FGGRL learning (paper sections 4 and 5; DESIGN section 4): rewards, the utility table, and the
+selection of the next state. Pure and seeded: the batch engine and the supervisor both use it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Callable
+
+from fggrl.fsg import free_state_generation
+from fggrl.model.state import INITIAL_STATE, encode
+from fggrl.model.tables import SuccessorSets, Tables
+from fggrl.specs.learning import Learning
+
+INITIAL = encode(INITIAL_STATE)
+Sink = Callable[..., None] | None  # sink(kind, **fields): every utility update, for the log
+
+
+# --- rewards -------------------------------------------------------------------------------------
+
+def reward_eq1(margin: float, v_used: int, v_commanded: int, nominal: float, slowdown: float) -> float:
+    """Eq. (1): reinforcement r_sm from the margin of the next state against the nominal 7 cm."""
+    if v_used != v_commanded:
+        return slowdown
+    x = 2.0 / (1.0 + math.exp(nominal - margin))
+    return x - 1.0 if margin >= nominal else x - 1.5
+
+
+def reward_eq5(stable: bool, learning: Learning) -> float:
+    """Eq. (5): reinforcement r_sw of five-legged walking (1 stable, -1.5 unstable)."""
+    return learning.stable_reward if stable else learning.give_up_reward
+
+
+# --- the utility table ---------------------------------------------------------------------------
+
+class UtilityTable:
+    """Memorized transitions P -> Q with utilities in [0, 1] (section 4.1)."""
+
+    def __init__(self, learning: Learning, sink: Sink = None):
+        self.L = learning
+        self.out: dict[int, dict[int, float]] = {}
+        self.history: deque[tuple[int, int]] = deque(maxlen=learning.history)
+        self.sink = sink
+        r = dict(learning.readings)
+        self._evap_mode = r["evaporation"]
+        self._evap_before = r["evaporation_order"] == "before-reward"
+        self._init_before = r["new_transition_init"] == "before-reward"
+        self._neg_scale = r["negative_reward_scale"]
+        g, n = learning.learning_rate, learning.history
+        self._weights = {"gamma^(n-i)": [g ** (n - 1 - k) for k in range(n)],
+                         "gamma^(i-n)": [g ** -(n - 1 - k) for k in range(n)],
+                         "one": [1.0] * n}[r["eq3_weight"]]  # oldest first, the newest last
+        self._targets_mode = r["memorized_states"] == "transition-targets"
+        self._incoming = r["memorized_state_weight"] == "incoming"
+
+    # -- queries
+    @property
+    def n_transitions(self) -> int:
+        return sum(len(d) for d in self.out.values())
+
+    def memorized_states(self) -> set[int]:
+        """States with outgoing transitions, plus the initialisation state (never removed)."""
+        if self._targets_mode:
+            s = {q for d in self.out.values() for q in d}
+        else:
+            s = set(self.out)
+        s.add(INITIAL)
+        return s
+
+    def n_memorized_states(self) -> int:
+        if self._targets_mode:
+            return len(self.memorized_states())
+        return len(self.out) + (INITIAL not in self.out)
+
+    def state_weight(self, q: int) -> float:
+        """Weight of a memorized state as a candidate: the sum of its outgoing (or incoming) utilities."""
+        if self._incoming:
+            return sum(d.get(q, 0.0) for d in self.out.values())
+        d = self.out.get(q)
+        return sum(d.values()) if d else 0.0
+
+    # -- updates
+    def remove_transition(self, p: int, q: int, why: str = "fall") -> None:
+        d = self.out.get(p)
+        if d is None or q not in d:
+            return
+        u = d.pop(q)
+        if not d:
+            del self.out[p]
+        if self.sink:
+            self.sink("remove-transition", src=p, dst=q, before=u, reason=why)
+
+    def fall_reward(self) -> None:
+        """Reading ``fall_distributes_reward``: a fall also distributes the give-up reward over the history."""
+        self._distribute(self.L.give_up_reward)
+
+    def _evaporate(self, keep: set) -> None:
+        f = self.L.evaporation
+        if self._evap_mode == "none":
+            return
+        if keep:
+            for p, d in self.out.items():
+                for q in d:
+                    if (p, q) not in keep:
+                        d[q] *= f
+        else:
+            for d in self.out.values():
+                for q in d:
+                    d[q] *= f
+        if self.sink:
+            self.sink("evaporate", factor=f, kept=sorted(keep))
+
+    def _initialise(self, taken) -> None:
+        p, q = taken
+        d = self.out.setdefault(p, {})
+        if q not in d:
+            d[q] = self.L.initial
+            if self.sink:
+                self.sink("initialise", src=p, dst=q, after=self.L.initial)
+
+    def _distribute(self, reward: float) -> None:
+        """Eq. (3) over the last transitions, oldest first; a removed one is skipped, not re-created."""
+        hist = self.history
+        weights = self._weights[len(self._weights) - len(hist):]
+        lo, hi = self.L.min_utility, self.L.max_utility
+        for (p, q), w in zip(hist, weights):
+            d = self.out.get(p)
+            if d is None or q not in d:
+                continue
+            u = d[q]
+            if reward >= 0 or self._neg_scale == "1-u":
+                new = u + w * reward * (1.0 - u)
+            elif self._neg_scale == "u":
+                new = u + w * reward * u
+            else:
+                new = u + w * reward
+            new = lo if new < lo else hi if new > hi else new
+            d[q] = new
+            if self.sink:
+                self.sink("reward", src=p, dst=q, before=u, after=new, reward=reward, weight=w)
+
+    def _eliminate(self) -> None:
+        """Utility elimination (< 0.02), then memorized state elimination (sum < 0.1)."""
+        lo_t, lo_s, sink = self.L.min_transition, self.L.min_state_sum, self.sink
+        dead_states = []
+        for p, d in self.out.items():
+            low = [q for q, u in d.items() if u < lo_t]
+            for q in low:
+                u = d.pop(q)
+                if sink:
+                    sink("remove-transition", src=p, dst=q, before=u, reason="below-min-transition")
+            if not d or (p != INITIAL and sum(d.values()) < lo_s):
+                dead_states.append(p)
+        for p in dead_states:
+            d = self.out.pop(p)
+            if sink and d:
+                sink("remove-state", src=p, before=sum(d.values()), dst=None)
+
+    def end_of_iteration(self, taken: tuple[int, int] | None, reward: float, reset: bool = False) -> None:
+        """One iteration's update in the order of DESIGN section 4.
+
+        Evaporate, initialise the transition just taken, distribute the reward over the last
+        transitions (the new one included), eliminate; a reset then clears the history.
+        """
+        if taken is not None:
+            self.history.append(taken)
+        keep = set()
+        if self._evap_mode == "all-but-taken" and taken is not None:
+            keep = {taken}
+        elif self._evap_mode == "all-but-rewarded":
+            keep = set(self.history)
+        if self._evap_before:
+            self._evaporate(keep)
+        if taken is not None and self._init_before:
+            self._initialise(taken)
+        self._distribute(reward)
+        if taken is not None and not self._init_before:
+            self._initialise(taken)
+        if not self._evap_before:
+            self._evaporate(keep)
+        self._eliminate()
+        if reset and dict(self.L.readings)["history_at_reset"] == "clear":
+            self.history.clear()
+            if self.sink:
+                self.sink("clear-history")
+
+
+# --- selection of the next state (section 4.2; section 5 Step 1) ---------------------------------
+
+def _p_u(utilities, mode: str) -> float:
+    """Eq. (4): the probability of realising one of P's memorized transitions."""
+    if mode == "mean":
+        return sum(utilities) / len(utilities)
+    if mode == "sum-capped":
+        return min(1.0, sum(utilities))
+    return max(utilities)
+
+
+class Selector:
+    """Chooses P(n+1): a memorized transition, a memorized state, or free state generation."""
+
+    def __init__(self, tables: Tables, learning: Learning, table: UtilityTable, uniform,
+                 successor_sets: SuccessorSets | None = None):
+        self.tables, self.L, self.table, self.uniform = tables, learning, table, uniform
+        self.succ = successor_sets or SuccessorSets(tables)
+        r = dict(learning.readings)
+        self._p_u_mode = r["p_u"]
+        self._greedy = r["draw"] == "greedy"
+        self._own_six, self._own_five = r["own_transitions_six"], r["own_transitions_five"]
+        self.trace: list | None = None  # when a list, every candidate considered is appended
+
+    def _note(self, state, origin, taken, reason, cycles=None, weight=None):
+        if self.trace is not None:
+            self.trace.append((state, origin, taken, reason, cycles, weight))
+
+    def _draw(self, items: list[int], weights: list[float]) -> int:
+        if self._greedy:
+            return items[max(range(len(items)), key=weights.__getitem__)]
+        return items[self.uniform.choice_index(weights)]
+
+    def _fsg(self, p: int, v: int) -> int:
+        q, cycles = free_state_generation(p, v, self.tables, self.L.fsg, self.uniform)
+        self._note(q, "fsg", True, "generated", cycles=cycles)
+        return q
+
+    def _memorized_transition(self, p: int, allowed: frozenset) -> int | None:
+        """Step 1.i: with probability p_u one of P's transitions, drawn by utility; None if not taken."""
+        d = self.table.out.get(p)
+        if not d:
+            return None
+        items = list(d)
+        weights = list(d.values())
+        if not self.uniform() < _p_u(weights, self._p_u_mode):
+            return None
+        q = self._draw(items, weights)
+        fits = q in allowed
+        self._note(q, "memorized-transition", fits, "recalled" if fits else "does not fit the speed",
+                   weight=d[q])
+        return q if fits else -1
+
+    def _memorized_state(self, p: int, allowed: frozenset, own: bool, probability: float) -> int | None:
+        """A memorized state that is a legal successor of P, drawn by its weight, with ``probability``."""
+        cands = sorted(allowed & self.table.memorized_states())
+        if not own and p in self.table.out:
+            mine = self.table.out[p]
+            cands = [q for q in cands if q not in mine]
+        weights = [self.table.state_weight(q) for q in cands]
+        pairs = [(q, w) for q, w in zip(cands, weights) if w > 0.0]
+        if not pairs:
+            return None
+        if not self.uniform() < probability:
+            self._note(None, "memorized-state", False, f"{len(pairs)} candidates, free state generation chosen")
+            return None
+        q = self._draw([q for q, _ in pairs], [w for _, w in pairs])
+        self._note(q, "memorized-state", True, f"drawn among {len(pairs)} candidates", weight=dict(pairs)[q])
+        return q
+
+    def six_legged(self, p: int, v: int) -> tuple[int, str]:
+        """Section 4.2 at the commanded speed v (P is good at v)."""
+        allowed = self.succ.get(p, v, True)
+        q = self._memorized_transition(p, allowed)
+        if q == -1:  # chosen but does not fit the commanded speed: free state generation
+            return self._fsg(p, v), "fsg"
+        if q is not None:
+            return q, "memorized-transition"
+        q = self._memorized_state(p, allowed, self._own_six, self.L.memorized_state_probability)
+        if q is not None:
+            return q, "memorized-state"
+        return self._fsg(p, v), "fsg"
+
+    def slowdown(self, p: int) -> tuple[int, str]:
+        """Section 4.3: a step at v = 1 while P is not good at the commanded speed (never the table)."""
+        return self._fsg(p, 1), "fsg"
+
+    def five_legged(self, p: int) -> tuple[int, str]:
+        """Section 5, Step 1 (i-iii), at the five-legged speed."""
+        v = self.L.five_speed
+        allowed = self.succ.get(p, v, False)
+        q = self._memorized_transition(p, allowed)
+        if q is not None and q != -1:
+            return q, "memorized-transition"
+        q = self._memorized_state(p, allowed, self._own_five, self.L.five_memorized_state_probability)
+        if q is not None:
+            return q, "memorized-state"
+        return self._fsg(p, v), "fsg"
+

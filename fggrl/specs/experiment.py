@@ -1,0 +1,134 @@
+"""Experiment specs (specs/experiments/*.toml): epochs of speed commands and leg failures, success criteria."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from fggrl.errors import SpecError
+from fggrl.specs.paths import SPECS_DIR, spec_path
+from fggrl.specs.schema import Field, ListOf, load
+
+SUCCESS_KINDS = ("margin-above", "five-legged-stable")
+
+SUCCESS_SCHEMA = {
+    "kind": Field(str, choices=SUCCESS_KINDS),
+    "margin_cm": Field(float, required=False, default=None),
+    "last_steps": Field(int, minimum=1),
+}
+
+EPOCH_SCHEMA = {
+    "name": Field(str),
+    "steps": Field(int, minimum=1),
+    "speed": Field(int, minimum=1, maximum=4),
+    "deficient_legs": Field(ListOf(int), required=False, default=[]),
+    "keep_speed_until_first_fall": Field(bool, required=False, default=False),
+    "success": Field(SUCCESS_SCHEMA, required=False, default=None),
+}
+
+EXPERIMENT_SCHEMA = {
+    "name": Field(str),
+    "description": Field(str, required=False, default=""),
+    "robot": Field(str, required=False, default="ea308.toml"),
+    "learning": Field(str, required=False, default="learning.toml"),
+    "epochs": Field(ListOf(EPOCH_SCHEMA, min_len=1)),
+    "paper": Field({
+        "episodes": Field(int, minimum=1),
+        "success": Field(dict),
+    }, required=False, default=None),
+}
+
+
+@dataclass(frozen=True)
+class Success:
+    kind: str
+    last_steps: int
+    margin_cm: float | None = None
+
+
+@dataclass(frozen=True)
+class Epoch:
+    name: str
+    first_step: int  # 1-based, inclusive
+    steps: int
+    speed: int
+    deficient_legs: tuple[int, ...]
+    keep_speed_until_first_fall: bool
+    success: Success | None
+
+    @property
+    def last_step(self) -> int:
+        return self.first_step + self.steps - 1
+
+
+@dataclass(frozen=True)
+class Experiment:
+    name: str
+    description: str
+    robot_path: str
+    learning_path: str
+    epochs: tuple[Epoch, ...]
+    paper: dict | None
+    source: str = ""
+
+    @property
+    def total_steps(self) -> int:
+        return sum(e.steps for e in self.epochs)
+
+    def epoch_at(self, step: int) -> Epoch:
+        for e in self.epochs:
+            if step <= e.last_step:
+                return e
+        return self.epochs[-1]
+
+    @property
+    def criteria(self) -> tuple[Epoch, ...]:
+        return tuple(e for e in self.epochs if e.success is not None)
+
+
+def _check(data: dict, path: Path) -> None:
+    names = [e["name"] for e in data["epochs"]]
+    for i, e in enumerate(data["epochs"]):
+        if names.count(e["name"]) > 1:
+            raise SpecError(path, f"epochs[{i}].name", f"epoch name {e['name']!r} is used twice")
+        for j, leg in enumerate(e["deficient_legs"]):
+            if not 1 <= leg <= 6:
+                raise SpecError(path, f"epochs[{i}].deficient_legs[{j}]", f"legs are numbered 1..6, got {leg}")
+        s = e["success"]
+        if s is not None:
+            if s["kind"] == "margin-above" and s["margin_cm"] is None:
+                raise SpecError(path, f"epochs[{i}].success.margin_cm", "missing (needed by kind 'margin-above')")
+            if s["last_steps"] > e["steps"]:
+                raise SpecError(path, f"epochs[{i}].success.last_steps", "longer than the epoch")
+    if data["paper"] is not None:
+        for k, v in data["paper"]["success"].items():
+            if k != "all" and k not in names:
+                raise SpecError(path, f"paper.success.{k}", "no epoch has this name")
+            if not isinstance(v, int):
+                raise SpecError(path, f"paper.success.{k}", f"expected an integer, got {v!r}")
+
+
+def experiment_from_dict(data: dict, source: str = "") -> Experiment:
+    epochs, first = [], 1
+    for e in data["epochs"]:
+        s = e["success"]
+        epochs.append(Epoch(e["name"], first, e["steps"], e["speed"], tuple(e["deficient_legs"]),
+                            e["keep_speed_until_first_fall"],
+                            Success(s["kind"], s["last_steps"], s["margin_cm"]) if s else None))
+        first += e["steps"]
+    return Experiment(data["name"], data["description"], data["robot"], data["learning"], tuple(epochs),
+                      data["paper"], source)
+
+
+def load_experiment(path: Path | str | None = None) -> Experiment:
+    path = spec_path(path, "experiments/paper-table1.toml")
+    return experiment_from_dict(load(path, EXPERIMENT_SCHEMA, _check), str(path))
+
+
+def resolve(experiment: Experiment, name: str) -> Path:
+    """A spec named by an experiment: relative to the experiment's folder, else to specs/."""
+    p = Path(name)
+    if p.is_absolute():
+        return p
+    here = Path(experiment.source).parent / p if experiment.source else None
+    return here if here is not None and here.exists() else SPECS_DIR / p

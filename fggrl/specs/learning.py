@@ -1,0 +1,121 @@
+"""The learning spec (specs/learning.toml): every constant of FGGRL and every reading of the paper."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from fggrl.errors import SpecError
+from fggrl.fsg import FsgParams
+from fggrl.specs.paths import spec_path
+from fggrl.specs.schema import Field, ListOf, load
+
+PROB = dict(minimum=0.0, maximum=1.0)
+
+READINGS = {
+    "evaporation": ("all", "all-but-taken", "all-but-rewarded", "none"),
+    "evaporation_order": ("before-reward", "after-reward"),
+    "eq3_weight": ("gamma^(n-i)", "gamma^(i-n)", "one"),
+    "negative_reward_scale": ("1-u", "u", "none"),
+    "new_transition_init": ("before-reward", "after-reward"),
+    "p_u": ("mean", "sum-capped", "max"),
+    "draw": ("proportional", "greedy"),
+    "memorized_states": ("table-keys", "transition-targets"),
+    "memorized_state_weight": ("outgoing", "incoming"),
+    "five_legged_start": ("from-P", "from-initial"),
+    "history_at_reset": ("clear", "keep"),
+    "success_margin": ("every", "mean"),
+    "five_legged_success": ("first-attempt", "no-fall", "no-reset"),
+}
+READING_FLAGS = ("own_transitions_six", "own_transitions_five", "fall_distributes_reward")
+
+LEARNING_SCHEMA = {
+    "fsg": Field({
+        "lift_probability": Field(ListOf(float, min_len=5, max_len=5)),
+        "restore_probability": Field(float, minimum=1e-9, maximum=1.0),
+    }),
+    "utilities": Field({
+        "initial": Field(float, **PROB),
+        "evaporation": Field(float, **PROB),
+        "min_transition": Field(float, minimum=0.0),
+        "min_state_sum": Field(float, minimum=0.0),
+        "learning_rate": Field(float, minimum=0.0),
+        "history": Field(int, minimum=1),
+        "min_utility": Field(float, required=False, default=0.0),
+        "max_utility": Field(float, required=False, default=1.0),
+    }),
+    "reward": Field({
+        "slowdown": Field(float),
+        "stable_step": Field(float),
+        "give_up": Field(float),
+    }),
+    "selection": Field({
+        "memorized_state_probability": Field(float, **PROB),
+        "five_legged_memorized_state_probability": Field(float, **PROB),
+    }),
+    "five_legged": Field({
+        "attempts": Field(int, minimum=1),
+        "speed": Field(int, minimum=1, maximum=4),
+    }),
+    "readings": Field({
+        **{k: Field(str, required=False, default=v[0], choices=v) for k, v in READINGS.items()},
+        "own_transitions_six": Field(bool, required=False, default=False),
+        "own_transitions_five": Field(bool, required=False, default=True),
+        "fall_distributes_reward": Field(bool, required=False, default=False),
+    }),
+}
+
+
+@dataclass(frozen=True)
+class Learning:
+    """Every learning constant, flattened for the hot paths."""
+
+    fsg: FsgParams
+    initial: float
+    evaporation: float
+    min_transition: float
+    min_state_sum: float
+    learning_rate: float
+    history: int
+    min_utility: float
+    max_utility: float
+    slowdown_reward: float
+    stable_reward: float
+    give_up_reward: float
+    memorized_state_probability: float
+    five_memorized_state_probability: float
+    attempts: int
+    five_speed: int
+    readings: tuple[tuple[str, object], ...]
+    source: str = ""
+
+    def reading(self, name: str):
+        return dict(self.readings)[name]
+
+
+def _check(data: dict, path: Path) -> None:
+    for i, p in enumerate(data["fsg"]["lift_probability"]):
+        if not 0.0 <= p <= 1.0:
+            raise SpecError(path, f"fsg.lift_probability[{i}]", f"a probability must lie in [0, 1], got {p}")
+    u = data["utilities"]
+    if u["min_utility"] >= u["max_utility"]:
+        raise SpecError(path, "utilities.min_utility", "must be below utilities.max_utility")
+
+
+def learning_from_dict(data: dict, source: str = "") -> Learning:
+    u, r, s, f, rd = data["utilities"], data["reward"], data["selection"], data["five_legged"], data["readings"]
+    return Learning(
+        fsg=FsgParams(tuple(data["fsg"]["lift_probability"]), data["fsg"]["restore_probability"]),
+        initial=u["initial"], evaporation=u["evaporation"], min_transition=u["min_transition"],
+        min_state_sum=u["min_state_sum"], learning_rate=u["learning_rate"], history=u["history"],
+        min_utility=u["min_utility"], max_utility=u["max_utility"],
+        slowdown_reward=r["slowdown"], stable_reward=r["stable_step"], give_up_reward=r["give_up"],
+        memorized_state_probability=s["memorized_state_probability"],
+        five_memorized_state_probability=s["five_legged_memorized_state_probability"],
+        attempts=f["attempts"], five_speed=f["speed"],
+        readings=tuple(sorted(rd.items())), source=source)
+
+
+def load_learning(path: Path | str | None = None) -> Learning:
+    path = spec_path(path, "learning.toml")
+    return learning_from_dict(load(path, LEARNING_SCHEMA, _check), str(path))
