@@ -71,6 +71,26 @@ class Setup:
         return cls(load_robot(robot_path), load_learning(learning_path), exp,
                    {"experiment": exp.source, "robot": str(robot_path), "learning": str(learning_path)})
 
+    def texts(self) -> dict[str, str]:
+        """The TOML text of each spec file, keyed robot/learning/experiment (to store in a log)."""
+        return {name: Path(path).read_text() for name, path in self.paths.items()}
+
+
+def setup_from_texts(robot: str, learning: str, experiment: str, origin: str = "log") -> Setup:
+    """The specs of a run from their TOML texts (as a log stores them under ``spec.*``)."""
+    from fggrl.specs import experiment as e
+    from fggrl.specs import learning as lg
+    from fggrl.specs import robot as r
+    from fggrl.specs.schema import load_text
+
+    def spec(text, name, schema, check):
+        where = f"{origin} spec.{name}"
+        return load_text(text, where, schema, check), where
+
+    return Setup(r.robot_from_dict(*spec(robot, "robot", r.ROBOT_SCHEMA, r.check_consistency)),
+                 lg.learning_from_dict(*spec(learning, "learning", lg.LEARNING_SCHEMA, lg.check_consistency)),
+                 e.experiment_from_dict(*spec(experiment, "experiment", e.EXPERIMENT_SCHEMA, e.check_consistency)))
+
 
 def epoch_records(records: list[StepRecord], epoch: Epoch) -> list[StepRecord]:
     return [r for r in records if epoch.first_step <= r.step <= epoch.last_step]

@@ -38,7 +38,7 @@ class Robot:
     nominal_margin_cm: float  # the nominal margin of Eq. (1) (7 cm)
     landing_rule: str
     legs: tuple[Leg, ...]
-    source: str = ""
+    source: str = field(default="", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property

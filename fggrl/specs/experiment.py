@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from fggrl.errors import SpecError
@@ -69,7 +69,7 @@ class Experiment:
     learning_path: str
     epochs: tuple[Epoch, ...]
     paper: dict | None
-    source: str = ""
+    source: str = field(default="", compare=False)
 
     @property
     def total_steps(self) -> int:
@@ -86,7 +86,7 @@ class Experiment:
         return tuple(e for e in self.epochs if e.success is not None)
 
 
-def _check(data: dict, path: Path) -> None:
+def check_consistency(data: dict, path: Path) -> None:
     names = [e["name"] for e in data["epochs"]]
     for i, e in enumerate(data["epochs"]):
         if names.count(e["name"]) > 1:
@@ -122,7 +122,7 @@ def experiment_from_dict(data: dict, source: str = "") -> Experiment:
 
 def load_experiment(path: Path | str | None = None) -> Experiment:
     path = spec_path(path, "experiments/paper-table1.toml")
-    return experiment_from_dict(load(path, EXPERIMENT_SCHEMA, _check), str(path))
+    return experiment_from_dict(load(path, EXPERIMENT_SCHEMA, check_consistency), str(path))
 
 
 def resolve(experiment: Experiment, name: str) -> Path:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from fggrl.errors import SpecError
@@ -87,13 +87,13 @@ class Learning:
     attempts: int
     five_speed: int
     readings: tuple[tuple[str, object], ...]
-    source: str = ""
+    source: str = field(default="", compare=False)
 
     def reading(self, name: str):
         return dict(self.readings)[name]
 
 
-def _check(data: dict, path: Path) -> None:
+def check_consistency(data: dict, path: Path) -> None:
     for i, p in enumerate(data["fsg"]["lift_probability"]):
         if not 0.0 <= p <= 1.0:
             raise SpecError(path, f"fsg.lift_probability[{i}]", f"a probability must lie in [0, 1], got {p}")
@@ -118,4 +118,4 @@ def learning_from_dict(data: dict, source: str = "") -> Learning:
 
 def load_learning(path: Path | str | None = None) -> Learning:
     path = spec_path(path, "learning.toml")
-    return learning_from_dict(load(path, LEARNING_SCHEMA, _check), str(path))
+    return learning_from_dict(load(path, LEARNING_SCHEMA, check_consistency), str(path))

@@ -31,7 +31,7 @@ ROBOT_SCHEMA = {
 }
 
 
-def _check(data: dict, path: Path) -> None:
+def check_consistency(data: dict, path: Path) -> None:
     numbers = [leg["number"] for leg in data["legs"]]
     for want in range(1, 7):
         if want not in numbers:
@@ -48,10 +48,13 @@ def _check(data: dict, path: Path) -> None:
             raise SpecError(path, "legs", f"no leg on the {side} side")
 
 
-def load_robot(path: Path | str | None = None) -> Robot:
-    path = spec_path(path, "ea308.toml")
-    data = load(path, ROBOT_SCHEMA, _check)
+def robot_from_dict(data: dict, source: str = "") -> Robot:
     legs = tuple(Leg(**leg) for leg in data["legs"])
     return Robot(name=data["name"], unit_cm=data["unit_cm"], min_margin_cm=data["min_margin_cm"],
                  nominal_margin_cm=data["nominal_margin_cm"], landing_rule=data["landing_rule"],
-                 legs=legs, source=str(path), raw=data)
+                 legs=legs, source=source, raw=data)
+
+
+def load_robot(path: Path | str | None = None) -> Robot:
+    path = spec_path(path, "ea308.toml")
+    return robot_from_dict(load(path, ROBOT_SCHEMA, check_consistency), str(path))

@@ -123,4 +123,15 @@ def load(path: Path | str, schema: dict, check: Callable[[dict, Path], None] | N
     return data
 
 
+def load_text(text: str, where: str, schema: dict, check: Callable[[dict, str], None] | None = None) -> dict:
+    """Like ``load`` for TOML text that is not a file (a spec stored in a log); ``where`` names it."""
+    try:
+        data = validate_table(tomllib.loads(text), schema, where)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(where, "", f"not valid TOML ({exc})") from None
+    if check is not None:
+        check(data, where)
+    return data
+
+
 __all__ = ["Field", "ListOf", "validate_table", "read_toml", "load", "field"]
