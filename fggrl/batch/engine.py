@@ -13,11 +13,14 @@ from fggrl.model.geometry import EPS
 from fggrl.rng import uniforms_for
 
 
-def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None) -> list[StepRecord]:
+def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, sink=None,
+                trace: list | None = None) -> list[StepRecord]:
+    """One episode of ``setup``'s experiment; ``sink`` gets every utility update, ``trace`` every candidate."""
     tables, L, exp, robot = setup.tables, setup.learning, setup.experiment, setup.robot
     uniform = uniforms_for(seed)
-    table = UtilityTable(L)
+    table = UtilityTable(L, sink)
     select = Selector(tables, L, table, uniform, setup.successor_sets)
+    select.trace = trace
     six_margin = tables.margins_with_deficient(())[1]
     good = tables.good_lookup
     min_margin = robot.min_margin_cm - EPS
