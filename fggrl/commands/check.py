@@ -1,0 +1,38 @@
+"""``fggrl check LOG``: audit a recorded run against the paper's rules (exit 1 on any violation)."""
+
+from __future__ import annotations
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("check", help="audit a log against the paper's rules, without re-running it")
+    p.add_argument("log", help="an fggrl MCAP log")
+    p.add_argument("--max", type=int, default=20, help="violations to print (default 20; all are counted)")
+    p.add_argument("--rules", action="store_true", help="list the rules checked and exit")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    import time
+
+    from fggrl.audit.check import RULES, check_contents
+    from fggrl.log.reader import read_log
+
+    if args.rules:
+        for name, doc in RULES.items():
+            print(f"{name:<16} {doc}")
+        return 0
+    t0 = time.perf_counter()
+    contents = read_log(args.log)
+    if contents.recovered:
+        print(f"{args.log}: {contents.recovered}; checking the recovered part")
+    report = check_contents(contents)
+    dt = time.perf_counter() - t0
+    for v in report.violations[: args.max]:
+        print(v)
+    if len(report.violations) > args.max:
+        print(f"... and {len(report.violations) - args.max} more")
+    for n in report.notes:
+        print(f"note: {n}")
+    verdict = "all rules hold" if report.ok else f"{len(report.violations)} violations"
+    print(f"checked {report.events:,} events in {report.steps} steps ({dt:.2f} s): {verdict}")
+    return 0 if report.ok else 1
