@@ -3,15 +3,25 @@
 Given a state P that is good at speed v (SSRN, neither -1 nor -2), returns a successor at v that
 satisfies the rule of neighbourhood and is neither -1 nor -2, and how many cycles of Steps 1-4
 it took. Randomness comes from a seeded uniform stream (fggrl.rng).
+
+Draw order (the event-driven runtime relies on it): per cycle, Step 1 draws one touchdown per
+lifted leg of P, leg 1 first; Step 2 one uniform per supporting leg of P' (every leg but the
+forced lifts), leg 1 first; Step 3 one uniform per restorable lifted leg and pass, leg 1 first.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fggrl.model.state import decode, encode
+from fggrl.model.state import LEGS, decode
 from fggrl.model.stepping import landing_targets, retract
 from fggrl.model.tables import Tables
+
+_W = tuple(6 ** (LEGS - 1 - i) for i in range(LEGS))  # base-6 digit weights, leg 1 first
+_BIT = tuple(1 << i for i in range(LEGS))
+# _VIOLATES[m]: the legs lifted in bit mask m break the rule of neighbourhood (two neighbours on the circle)
+_VIOLATES = tuple(bool(m & ((m >> 1) | ((m & 1) << (LEGS - 1)))) for m in range(1 << LEGS))
+_LEGS_IN = tuple(tuple(i for i in range(LEGS) if m & _BIT[i]) for m in range(1 << LEGS))  # bit mask -> legs
 
 
 @dataclass(frozen=True)
@@ -24,9 +34,18 @@ class NotGood(ValueError):
     """Free state generation was asked to start from a state that is -1 or -2 at that speed."""
 
 
-def _violates_neighbourhood(p) -> bool:
-    return ((not p[0] and not p[1]) or (not p[1] and not p[2]) or (not p[2] and not p[3])
-            or (not p[3] and not p[4]) or (not p[4] and not p[5]) or (not p[5] and not p[0]))
+_PLANS: dict[tuple[int, str], dict[int, tuple]] = {}
+
+
+def _plan(state: int, v: int, rule: str) -> tuple:
+    """What Step 1 fixes for ``state`` at v: P' with the landing legs left open, and who draws when."""
+    legs = decode(state)
+    p1 = [retract(s, v) if s else 0 for s in legs]
+    landing = tuple(i for i, s in enumerate(legs) if s == 0)
+    forced = sum(_BIT[i] for i, s in enumerate(legs) if s and not p1[i])
+    drawing = _LEGS_IN[~forced & ((1 << LEGS) - 1)]  # Step 2: every supporting leg of P'
+    code = sum(x * w for x, w in zip(p1, _W))
+    return p1, landing, forced, drawing, code, len(landing) + len(drawing)
 
 
 def free_state_generation(state: int, v: int, tables: Tables, params: FsgParams, uniform) -> tuple[int, int]:
@@ -34,24 +53,48 @@ def free_state_generation(state: int, v: int, tables: Tables, params: FsgParams,
     good = tables.good_lookup[v]
     if not good[state]:
         raise NotGood(f"free state generation needs a state good at v={v}")
-    legs = decode(state)
-    targets = landing_targets(v, tables.rule)
+    rule = tables.rule
+    plans = _PLANS.get((v, rule))
+    if plans is None:
+        plans = _PLANS[(v, rule)] = {}
+    plan = plans.get(state)
+    if plan is None:
+        plan = plans[state] = _plan(state, v, rule)
+    base, landing, forced, drawing, base_code, n_draws = plan
+    targets = landing_targets(v, rule)
     n_targets = len(targets)
     lift_p = (0.0,) + tuple(params.lift_probability)
     restore_p = params.restore_probability
+    take = getattr(uniform, "take", None)
+    n_land = len(landing)
+    violates, bit, w, legs_in = _VIOLATES, _BIT, _W, _LEGS_IN
     cycles = 0
     while True:
         cycles += 1
+        u = take(n_draws) if take is not None else [uniform() for _ in range(n_draws)]
         # Step 1: every leg that can support supports (forced lift when s + v > 5; landing at a random touchdown)
-        p1 = [retract(s, v) if s else targets[int(uniform() * n_targets)] for s in legs]
+        if n_land:
+            p1 = base[:]
+            code = base_code
+            for i, x in zip(landing, u):
+                t = p1[i] = targets[int(x * n_targets)]
+                code += t * w[i]
+        else:
+            p1, code = base, base_code
         # Step 2: lift supporting legs with a probability that grows towards the rear of the stroke
-        p2 = [0 if s and uniform() < lift_p[s] else s for s in p1]
+        lifted = forced
+        for i, x in zip(drawing, u[n_land:]):
+            if x < lift_p[p1[i]]:
+                lifted |= bit[i]
+                code -= p1[i] * w[i]
         # Step 3: restore lifted legs with probability 0.5, a pass at a time, until the rule of neighbourhood holds
-        while _violates_neighbourhood(p2):
-            for i in range(6):
-                if not p2[i] and p1[i] and uniform() < restore_p:
-                    p2[i] = p1[i]
+        while violates[lifted]:
+            restorable = legs_in[lifted & ~forced]
+            for i, x in zip(restorable, take(len(restorable)) if take is not None else
+                            [uniform() for _ in restorable]):
+                if x < restore_p:
+                    lifted &= ~bit[i]
+                    code += p1[i] * w[i]
         # Step 4: reject -1 and -2 states
-        code = encode(p2)
         if good[code]:
             return code, cycles

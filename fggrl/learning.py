@@ -53,11 +53,12 @@ class UtilityTable:
                          "one": [1.0] * n}[r["eq3_weight"]]  # oldest first, the newest last
         self._targets_mode = r["memorized_states"] == "transition-targets"
         self._incoming = r["memorized_state_weight"] == "incoming"
+        self._clear_at_reset = r["history_at_reset"] == "clear"
 
     # -- queries
     @property
     def n_transitions(self) -> int:
-        return sum(len(d) for d in self.out.values())
+        return sum(map(len, self.out.values()))
 
     def memorized_states(self) -> set[int]:
         """States with outgoing transitions, plus the initialisation state (never removed)."""
@@ -95,25 +96,29 @@ class UtilityTable:
         """Reading ``fall_distributes_reward``: a fall also distributes the give-up reward over the history."""
         self._distribute(self.L.give_up_reward)
 
-    def _evaporate(self, keep: set) -> None:
+    def _evaporate(self, keep) -> None:
+        """Evaporation (section 4.1): every utility times 0.9, but those in ``keep``."""
         f = self.L.evaporation
         if self._evap_mode == "none":
             return
         if keep:
             for p, d in self.out.items():
-                for q in d:
+                for q, u in d.items():
                     if (p, q) not in keep:
-                        d[q] *= f
+                        d[q] = u * f
         else:
             for d in self.out.values():
-                for q in d:
-                    d[q] *= f
+                for q, u in d.items():
+                    d[q] = u * f
         if self.sink:
             self.sink("evaporate", factor=f, kept=sorted(keep))
 
     def _initialise(self, taken) -> None:
+        """Eq. (2): a transition experienced the first time gets 0.5."""
         p, q = taken
-        d = self.out.setdefault(p, {})
+        d = self.out.get(p)
+        if d is None:
+            d = self.out[p] = {}
         if q not in d:
             d[q] = self.L.initial
             if self.sink:
@@ -121,35 +126,36 @@ class UtilityTable:
 
     def _distribute(self, reward: float) -> None:
         """Eq. (3) over the last transitions, oldest first; a removed one is skipped, not re-created."""
-        hist = self.history
+        hist, out, sink = self.history, self.out, self.sink
         weights = self._weights[len(self._weights) - len(hist):]
         lo, hi = self.L.min_utility, self.L.max_utility
+        scale = "1-u" if reward >= 0 else self._neg_scale
         for (p, q), w in zip(hist, weights):
-            d = self.out.get(p)
+            d = out.get(p)
             if d is None or q not in d:
                 continue
             u = d[q]
-            if reward >= 0 or self._neg_scale == "1-u":
+            if scale == "1-u":
                 new = u + w * reward * (1.0 - u)
-            elif self._neg_scale == "u":
+            elif scale == "u":
                 new = u + w * reward * u
             else:
                 new = u + w * reward
             new = lo if new < lo else hi if new > hi else new
             d[q] = new
-            if self.sink:
-                self.sink("reward", src=p, dst=q, before=u, after=new, reward=reward, weight=w)
+            if sink:
+                sink("reward", src=p, dst=q, before=u, after=new, reward=reward, weight=w)
 
     def _eliminate(self) -> None:
         """Utility elimination (< 0.02), then memorized state elimination (sum < 0.1)."""
         lo_t, lo_s, sink = self.L.min_transition, self.L.min_state_sum, self.sink
         dead_states = []
         for p, d in self.out.items():
-            low = [q for q, u in d.items() if u < lo_t]
-            for q in low:
-                u = d.pop(q)
-                if sink:
-                    sink("remove-transition", src=p, dst=q, before=u, reason="below-min-transition")
+            if d and min(d.values()) < lo_t:
+                for q in [q for q, u in d.items() if u < lo_t]:
+                    u = d.pop(q)
+                    if sink:
+                        sink("remove-transition", src=p, dst=q, before=u, reason="below-min-transition")
             if not d or (p != INITIAL and sum(d.values()) < lo_s):
                 dead_states.append(p)
         for p in dead_states:
@@ -165,11 +171,13 @@ class UtilityTable:
         """
         if taken is not None:
             self.history.append(taken)
-        keep = set()
-        if self._evap_mode == "all-but-taken" and taken is not None:
+        mode = self._evap_mode
+        if mode == "all-but-taken" and taken is not None:
             keep = {taken}
-        elif self._evap_mode == "all-but-rewarded":
+        elif mode == "all-but-rewarded":
             keep = set(self.history)
+        else:
+            keep = ()
         if self._evap_before:
             self._evaporate(keep)
         if taken is not None and self._init_before:
@@ -180,7 +188,7 @@ class UtilityTable:
         if not self._evap_before:
             self._evaporate(keep)
         self._eliminate()
-        if reset and dict(self.L.readings)["history_at_reset"] == "clear":
+        if reset and self._clear_at_reset:
             self.history.clear()
             if self.sink:
                 self.sink("clear-history")
@@ -221,7 +229,8 @@ class Selector:
 
     def _fsg(self, p: int, v: int) -> int:
         q, cycles = free_state_generation(p, v, self.tables, self.L.fsg, self.uniform)
-        self._note(q, "fsg", True, "generated", cycles=cycles)
+        if self.trace is not None:
+            self._note(q, "fsg", True, "generated", cycles=cycles)
         return q
 
     def _memorized_transition(self, p: int, allowed: frozenset) -> int | None:
@@ -229,31 +238,37 @@ class Selector:
         d = self.table.out.get(p)
         if not d:
             return None
-        items = list(d)
         weights = list(d.values())
         if not self.uniform() < _p_u(weights, self._p_u_mode):
             return None
-        q = self._draw(items, weights)
+        q = self._draw(list(d), weights)
         fits = q in allowed
-        self._note(q, "memorized-transition", fits, "recalled" if fits else "does not fit the speed",
-                   weight=d[q])
+        if self.trace is not None:
+            self._note(q, "memorized-transition", fits, "recalled" if fits else "does not fit the speed",
+                       weight=d[q])
         return q if fits else -1
 
     def _memorized_state(self, p: int, allowed: frozenset, own: bool, probability: float) -> int | None:
         """A memorized state that is a legal successor of P, drawn by its weight, with ``probability``."""
-        cands = sorted(allowed & self.table.memorized_states())
-        if not own and p in self.table.out:
-            mine = self.table.out[p]
-            cands = [q for q in cands if q not in mine]
-        weights = [self.table.state_weight(q) for q in cands]
-        pairs = [(q, w) for q, w in zip(cands, weights) if w > 0.0]
+        table = self.table
+        cands = sorted(allowed & table.memorized_states())
+        if not cands:
+            return None
+        if not own:
+            mine = table.out.get(p)
+            if mine:
+                cands = [q for q in cands if q not in mine]
+        weight = table.state_weight
+        pairs = [(q, w) for q in cands for w in (weight(q),) if w > 0.0]
         if not pairs:
             return None
         if not self.uniform() < probability:
-            self._note(None, "memorized-state", False, f"{len(pairs)} candidates, free state generation chosen")
+            if self.trace is not None:
+                self._note(None, "memorized-state", False, f"{len(pairs)} candidates, free state generation chosen")
             return None
         q = self._draw([q for q, _ in pairs], [w for _, w in pairs])
-        self._note(q, "memorized-state", True, f"drawn among {len(pairs)} candidates", weight=dict(pairs)[q])
+        if self.trace is not None:
+            self._note(q, "memorized-state", True, f"drawn among {len(pairs)} candidates", weight=dict(pairs)[q])
         return q
 
     def six_legged(self, p: int, v: int) -> tuple[int, str]:

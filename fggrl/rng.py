@@ -13,22 +13,47 @@ BLOCK = 2048
 
 
 class Uniforms:
-    __slots__ = ("_gen", "_buf", "_i", "drawn")
+    __slots__ = ("_gen", "_buf", "_i", "_n", "_blocks")
 
     def __init__(self, generator: np.random.Generator):
         self._gen = generator
         self._buf: list[float] = []
-        self._i = 0
-        self.drawn = 0
+        self._i = 0  # next index into _buf
+        self._n = 0  # len(_buf)
+        self._blocks = 0  # blocks drawn from the generator
+
+    @property
+    def drawn(self) -> int:
+        """How many uniforms have been consumed so far."""
+        return (self._blocks - 1) * BLOCK + self._i if self._blocks else 0
+
+    def _refill(self) -> list[float]:
+        self._buf = buf = self._gen.random(BLOCK).tolist()
+        self._n, self._blocks = BLOCK, self._blocks + 1
+        return buf
 
     def __call__(self) -> float:
         i = self._i
-        if i == len(self._buf):
-            self._buf = self._gen.random(BLOCK).tolist()
+        if i == self._n:
+            self._refill()
             i = 0
         self._i = i + 1
-        self.drawn += 1
         return self._buf[i]
+
+    def take(self, n: int) -> list[float]:
+        """The next ``n`` uniforms at once: the same values, in the same order, as ``n`` calls."""
+        i = self._i
+        j = i + n
+        if j <= self._n:
+            self._i = j
+            return self._buf[i:j]
+        out = self._buf[i:]
+        while len(out) < n:
+            buf = self._refill()
+            k = n - len(out)
+            out += buf[:k]
+            self._i = min(k, BLOCK)
+        return out
 
     def choice_index(self, weights) -> int:
         """Index drawn with probability proportional to ``weights`` (all > 0)."""

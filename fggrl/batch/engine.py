@@ -27,68 +27,70 @@ def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, 
     nominal, slowdown_r = robot.nominal_margin_cm, L.slowdown_reward
     from_initial = L.reading("five_legged_start") == "from-initial"
     fall_reward = L.reading("fall_distributes_reward")
+    n_attempts, five_speed, stable_r, give_up_r = L.attempts, L.five_speed, L.stable_reward, L.give_up_reward
+    update, out = table.end_of_iteration, table.out
+    n_memorized = table.n_memorized_states
 
     records: list[StepRecord] = []
+    append = records.append
     p, five, v_cmd = INITIAL, False, None
-    current_epoch = None
     n_steps = steps or exp.total_steps
-    for step in range(1, n_steps + 1):
-        epoch = exp.epoch_at(step)
-        if epoch is not current_epoch:
-            current_epoch = epoch
-            margins = tables.margins_with_deficient(epoch.deficient_legs)[1]
-            if not (epoch.keep_speed_until_first_fall and not five and v_cmd is not None):
-                v_cmd = epoch.speed
-        attempts = falls = 0
-        q = source = None
-        if not five:
-            if good[v_cmd][p]:
-                v = v_cmd
-                q, source = select.six_legged(p, v)
-            else:  # section 4.3: slow down to v = 1 until the state is good at the commanded speed
-                v = 1
-                q, source = select.slowdown(p)
-            m = margins[q]
-            if m is not None and m >= min_margin:
-                r = reward_eq1(six_margin[q], v, v_cmd, nominal, slowdown_r)
-                table.end_of_iteration((p, q), r)
-                records.append(StepRecord(episode, step, epoch.name, "six", p, q, v_cmd, v, source, m, r, 1, 0,
-                                          table.n_memorized_states(), table.n_transitions))
-                p = q
-                continue
-            # the first fall: the robot learns there is a stability problem (section 6, epoch E)
-            attempts = falls = 1
-            table.remove_transition(p, q)
-            if fall_reward:
-                table.fall_reward()
-            five, v_cmd = True, epoch.speed
-            if from_initial:
-                attempts = L.attempts
-        v = L.five_speed
-        while attempts < L.attempts:  # section 5, Steps 1-5
-            attempts += 1
-            try:
-                q, source = select.five_legged(p)
-            except NotGood:  # no successor can be generated: give up at once
-                attempts = L.attempts
-                continue
-            m = margins[q]
-            if m is not None and m >= min_margin:
-                r = L.stable_reward  # Eq. (5)
-                table.end_of_iteration((p, q), r)
-                records.append(StepRecord(episode, step, epoch.name, "five", p, q, v_cmd, v, source, m, r,
-                                          attempts, falls, table.n_memorized_states(), table.n_transitions))
-                p = q
-                break
-            falls += 1
-            table.remove_transition(p, q)
-            if fall_reward:
-                table.fall_reward()
-        else:  # Step 6: give up, reinitialise
-            r = L.give_up_reward
-            table.end_of_iteration(None, r, reset=True)
-            records.append(StepRecord(episode, step, epoch.name, "five", p, INITIAL, v_cmd, v, "reset",
-                                      margins[INITIAL], r, attempts, falls, table.n_memorized_states(),
-                                      table.n_transitions))
-            p = INITIAL
+    for epoch in exp.epochs:
+        if epoch.first_step > n_steps:
+            break
+        name = epoch.name
+        margins = tables.margins_with_deficient(epoch.deficient_legs)[1]
+        if not (epoch.keep_speed_until_first_fall and not five and v_cmd is not None):
+            v_cmd = epoch.speed
+        last = n_steps if epoch is exp.epochs[-1] else min(epoch.last_step, n_steps)
+        for step in range(epoch.first_step, last + 1):
+            attempts = falls = 0
+            if not five:
+                if good[v_cmd][p]:
+                    v = v_cmd
+                    q, source = select.six_legged(p, v)
+                else:  # section 4.3: slow down to v = 1 until the state is good at the commanded speed
+                    v = 1
+                    q, source = select.slowdown(p)
+                m = margins[q]
+                if m is not None and m >= min_margin:
+                    r = reward_eq1(six_margin[q], v, v_cmd, nominal, slowdown_r)
+                    update((p, q), r)
+                    append(StepRecord(episode, step, name, "six", p, q, v_cmd, v, source, m, r, 1, 0,
+                                      n_memorized(), sum(map(len, out.values()))))
+                    p = q
+                    continue
+                # the first fall: the robot learns there is a stability problem (section 6, epoch E)
+                attempts = falls = 1
+                table.remove_transition(p, q)
+                if fall_reward:
+                    table.fall_reward()
+                five, v_cmd = True, epoch.speed
+                if from_initial:
+                    attempts = n_attempts
+            v = five_speed
+            while attempts < n_attempts:  # section 5, Steps 1-5
+                attempts += 1
+                try:
+                    q, source = select.five_legged(p)
+                except NotGood:  # no successor can be generated: give up at once
+                    attempts = n_attempts
+                    continue
+                m = margins[q]
+                if m is not None and m >= min_margin:
+                    update((p, q), stable_r)  # Eq. (5)
+                    append(StepRecord(episode, step, name, "five", p, q, v_cmd, v, source, m, stable_r,
+                                      attempts, falls, n_memorized(), sum(map(len, out.values()))))
+                    p = q
+                    break
+                falls += 1
+                table.remove_transition(p, q)
+                if fall_reward:
+                    table.fall_reward()
+            else:  # Step 6: give up, reinitialise
+                update(None, give_up_r, reset=True)
+                append(StepRecord(episode, step, name, "five", p, INITIAL, v_cmd, v, "reset",
+                                  margins[INITIAL], give_up_r, attempts, falls, n_memorized(),
+                                  sum(map(len, out.values()))))
+                p = INITIAL
     return records

@@ -124,11 +124,21 @@ class SuccessorSets:
         key = (state, v, good_only)
         s = self._cache.get(key)
         if s is None:
-            from fggrl.model.stepping import successors
-
-            succ = successors(state, v, self.tables.rule)
+            succ = successor_codes(state, v, self.tables.rule)
             if good_only:
-                good = self.tables.good_lookup[v]
-                succ = [q for q in succ if good[q]]
-            s = self._cache[key] = frozenset(succ)
+                succ = succ[self.tables.speeds[v].good[succ]]
+            s = self._cache[key] = frozenset(succ.tolist())
         return s
+
+
+_DIGIT_WEIGHTS = 6 ** np.arange(LEGS - 1, -1, -1)
+
+
+def successor_codes(state: int, v: int, rule: str) -> np.ndarray:
+    """Codes of every successor of ``state`` at speed v, as one array (a product of per-leg options)."""
+    from fggrl.model.stepping import leg_options
+
+    codes = np.zeros(1, dtype=np.int64)
+    for s, w in zip(DIGITS[state].tolist(), _DIGIT_WEIGHTS.tolist()):
+        codes = (codes[:, None] + np.array(leg_options(s, v, rule), dtype=np.int64) * w).ravel()
+    return codes
