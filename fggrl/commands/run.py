@@ -1,0 +1,144 @@
+"""``fggrl run``: one episode of an experiment through the event-driven supervisor, every event logged."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from fggrl.errors import FggrlError, UsageError
+
+
+class RunStopped(FggrlError):
+    """The run was interrupted or failed; its log holds everything up to there."""
+
+    def __init__(self, message: str, exit_code: int = 1):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("run", help="run one episode of an experiment (default: paper Table 1) and log every event")
+    p.add_argument("--experiment", help="experiment spec (default: specs/experiments/paper-table1.toml)")
+    p.add_argument("--robot", help="robot spec (default: the one the experiment names)")
+    p.add_argument("--learning", help="learning spec (default: the one the experiment names)")
+    p.add_argument("--machines", help="folder with leg.toml and supervisor.toml (default: machines/)")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default: 1)")
+    p.add_argument("--steps", type=_positive, help="stop after this many steps (default: the experiment's)")
+    p.add_argument("--out", help="log file (default: a new timestamped file under logs/)")
+    p.add_argument("--no-plot", action="store_true", help="do not write the Fig. 4-style PNG beside the log")
+    p.add_argument("--progress", action="store_true", help="show progress on stderr even when it is not a terminal")
+    p.add_argument("--backend", choices=("sim", "serial"), default="sim", help="the robot (default: sim)")
+    p.add_argument("--port", help="serial backend: the port (/dev/ttyUSB0, socket://host:port, ...)")
+    p.add_argument("--dry-run", action="store_true", help="serial backend: print the commands, touch no port")
+    p.add_argument("--hardware", help="serial backend: hardware spec (default: specs/ea308-hardware.toml)")
+    p.set_defaults(func=run)
+
+
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"expected a positive number of steps, got {text!r}")
+    return n
+
+
+def _default_out(name: str, seed: int) -> Path:
+    from fggrl.specs.paths import LOGS_DIR
+
+    LOGS_DIR.mkdir(parents=True, exist_ok=True)
+    stem = f"run-{time.strftime('%Y%m%d-%H%M%S')}-{name}-seed{seed}"
+    path, k = LOGS_DIR / f"{stem}.mcap", 1
+    while path.exists():
+        k += 1
+        path = LOGS_DIR / f"{stem}-{k}.mcap"
+    return path
+
+
+def _backend(args, setup, recorder):
+    if args.backend == "sim":
+        from fggrl.backends.sim import SimBackend
+
+        return SimBackend(setup.tables, events=recorder)
+    try:
+        from fggrl.backends.serial import SerialBackend
+    except ImportError:
+        raise FggrlError("serial backend not available (fggrl.backends.serial is missing)") from None
+    from fggrl.hardware import load_hardware
+
+    if not args.port and not args.dry_run:
+        raise UsageError("the serial backend needs --port (or --dry-run)")
+    return SerialBackend(setup.robot, load_hardware(args.hardware), args.port, events=recorder,
+                         dry_run=args.dry_run)
+
+
+def _command(args, setup, steps: int) -> str:
+    p = setup.paths
+    extra = f" --machines {args.machines}" if args.machines else ""
+    return (f"fggrl run --experiment {p['experiment']} --robot {p['robot']} --learning {p['learning']}{extra} "
+            f"--seed {args.seed} --steps {steps} --backend {args.backend}")
+
+
+def _progress(enabled: bool):
+    if not enabled:
+        return None
+    every = 25
+
+    def show(step: int, total: int) -> None:
+        if step % every == 0 or step == total:
+            end = "\n" if step == total else ""
+            print(f"\rstep {step}/{total}", end=end, file=sys.stderr, flush=True)
+
+    return show
+
+
+def run(args) -> int:
+    from fggrl.episode import Setup
+    from fggrl.runtime.recorder import Recorder, open_log, run_event
+    from fggrl.runtime.runner import run_episode
+    from fggrl.runtime.summary import format_summary, summarize
+    from fggrl.runtime.supervisor import load_machines
+
+    setup = Setup.load(args.experiment, args.robot, args.learning)
+    folder = Path(args.machines) if args.machines else None
+    machines = load_machines(folder / "leg.toml", folder / "supervisor.toml") if folder else load_machines()
+    steps = args.steps or setup.experiment.total_steps
+    out = Path(args.out) if args.out else _default_out(setup.experiment.name, args.seed)
+    t0 = time.perf_counter()
+    with open_log(out, setup, machines, args.seed, _command(args, setup, steps)) as writer:
+        recorder = Recorder(writer)
+        run_event(recorder, "start", f"{_command(args, setup, steps)} (wall clock {time.strftime('%Y-%m-%dT%H:%M:%S%z')})")
+        backend = None
+        try:
+            backend = _backend(args, setup, recorder)
+            records = run_episode(setup, args.seed, backend=backend, recorder=recorder, steps=steps,
+                                  machines=machines, progress=_progress(args.progress or sys.stderr.isatty()))
+        except KeyboardInterrupt:
+            run_event(recorder, "interrupted", f"Ctrl-C at step {recorder.step}")
+            raise RunStopped(f"interrupted at step {recorder.step}; the log {out} holds the run so far", 130) from None
+        except Exception as exc:
+            problem = " ".join(str(exc).split()) or type(exc).__name__
+            run_event(recorder, "fault", f"step {recorder.step}: {type(exc).__name__}: {problem}")
+            raise RunStopped(f"stopped at step {recorder.step}: {problem}; the log {out} holds the run so far") \
+                from None
+        finally:
+            if backend is not None:
+                backend.close()
+        wall = time.perf_counter() - t0
+        run_event(recorder, "end", f"{len(records)} steps in {wall:.3f} s wall")
+        events = recorder.count
+    print(f"{setup.experiment.name}, seed {args.seed}: {len(records)} steps on the {args.backend} "
+          f"{setup.robot.name} in {wall:.2f} s, {events:,} events")
+    print(format_summary(summarize(records, setup)))
+    print(f"log: {out} ({out.stat().st_size:,} bytes)")
+    if not args.no_plot:
+        from fggrl.plots import fig4
+
+        png = fig4(records, setup.experiment.epochs, out.with_suffix(".png"),
+                   title=f"{setup.experiment.name}, seed {args.seed}")
+        print(f"figure: {png}")
+    return 0

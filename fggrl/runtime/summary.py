@@ -1,0 +1,96 @@
+"""What one episode shows, epoch by epoch (section 6): margins, success, memory, falls, the learned cycle."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from fggrl.episode import Setup, StepRecord, epoch_records, epoch_succeeded
+from fggrl.model.state import fmt
+from fggrl.specs.experiment import Epoch
+
+WINDOW = 10  # Fig. 4: "the averages ... are calculated using the results of preceding ten steps"
+
+
+@dataclass
+class EpochSummary:
+    epoch: Epoch
+    steps: int  # steps taken in the epoch (fewer than planned if the run was cut short)
+    mean_margin: float | None  # over the last WINDOW steps (steps with a margin)
+    success: bool | None  # None when the epoch has no success criterion
+    memorized_states: int
+    falls: int
+    attempts: int  # attempts beyond the first, as the paper counts them ("23 attempts")
+    cycle: list[tuple[int, float | None]] | None  # the learned gait at the end of a five-legged epoch
+
+
+def rolling_mean(values, window: int = WINDOW) -> list[float | None]:
+    """At each index, the mean of the values of the last ``window`` indices (None values skipped)."""
+    out = []
+    for i in range(len(values)):
+        chunk = [v for v in values[max(0, i - window + 1):i + 1] if v is not None]
+        out.append(sum(chunk) / len(chunk) if chunk else None)
+    return out
+
+
+def learned_cycle(records: list[StepRecord]) -> list[tuple[int, float | None]] | None:
+    """The cycle of states the last records walk round: [(state, margin), ...] from the first state.
+
+    The cycle closes at the most recent earlier visit of the last state; None when there is none or
+    a reset breaks it.
+    """
+    if not records:
+        return None
+    last = records[-1].next
+    for j in range(len(records) - 2, -1, -1):
+        if records[j].next == last:
+            loop = records[j + 1:]
+            if any(r.source == "reset" for r in loop):
+                return None
+            return [(r.next, r.margin) for r in loop]
+    return None
+
+
+def summarize(records: list[StepRecord], setup: Setup) -> list[EpochSummary]:
+    out = []
+    for e in setup.experiment.epochs:
+        recs = epoch_records(records, e)
+        if not recs:
+            break
+        margins = [r.margin for r in recs[-WINDOW:] if r.margin is not None]
+        out.append(EpochSummary(
+            e, len(recs), sum(margins) / len(margins) if margins else None,
+            epoch_succeeded(records, e, setup.learning) if e.success is not None else None,
+            recs[-1].memorized_states, sum(r.falls for r in recs), sum(r.attempts - 1 for r in recs),
+            learned_cycle(recs) if e.deficient_legs else None))
+    return out
+
+
+def _cm(m) -> str:
+    return "-" if m is None else f"{m:g} cm"
+
+
+def format_cycle(cycle, deficient) -> str:
+    """``[4 3 0 4 0 X] 2 cm -> [5 4 0 5 2 X] 5.5 cm -> ... -> [4 3 0 4 0 X] 2 cm`` (the first state again)."""
+    items = [f"{fmt(s, deficient=deficient)} {_cm(m)}" for s, m in cycle + cycle[:1]]
+    return " -> ".join(items)
+
+
+def format_summary(summaries: list[EpochSummary]) -> str:
+    lines = [f"{'epoch':<6}{'steps':>10}{'v':>3}  {'margin (last ' + str(WINDOW) + ')':>18}  {'success':<8}"
+             f"{'memorized':>10}{'falls':>7}{'attempts':>9}"]
+    for s in summaries:
+        e = s.epoch
+        verdict = "-" if s.success is None else ("yes" if s.success else "no")
+        margin = "-" if s.mean_margin is None else f"{s.mean_margin:.2f} cm"
+        span = f"{e.first_step}-{e.first_step + s.steps - 1}"
+        lines.append(f"{e.name:<6}{span:>10}{e.speed:>3}  {margin:>18}  {verdict:<8}{s.memorized_states:>10}"
+                     f"{s.falls:>7}{s.attempts:>9}")
+    for s in summaries:
+        if s.epoch.deficient_legs:
+            gait = format_cycle(s.cycle, s.epoch.deficient_legs) if s.cycle else "none (no cycle at the end)"
+            lines.append(f"epoch {s.epoch.name} learned gait: {gait}")
+    judged = [s for s in summaries if s.success is not None]
+    if judged:
+        names = ", ".join(s.epoch.name for s in judged)
+        lines.append(f"success in all of {names}: {'yes' if all(s.success for s in judged) else 'no'}")
+    return "\n".join(lines)

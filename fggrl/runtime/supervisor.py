@@ -1,0 +1,343 @@
+"""The robot-level supervisor: the model behind machines/supervisor.toml (DESIGN section 5).
+
+It owns the learning table and the selection of the next state (sections 4.1-4.2), the speed command
+and the slowdown of section 4.3, and the five-legged cycle of section 5; it commands the leg machines
+phase by phase and a backend carries the iteration out. The rules are the model's and the learning
+layer's, called in the order of fggrl.batch.engine, so that one seed gives the batch engine's
+StepRecords exactly (tests/test_differential.py).
+
+The supervisor decides from what the robot reports (a fall) and from the six-legged model (the
+reward of Eq. 1). The experiment's deficient legs are used only for the margins the records show.
+"""
+
+from __future__ import annotations
+
+from fggrl.backends.base import Iteration, RobotBackend
+from fggrl.episode import Setup, StepRecord
+from fggrl.errors import FggrlError
+from fggrl.fsg import NotGood
+from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1
+from fggrl.log import topics
+from fggrl.model.state import RETURN, decode
+from fggrl.model.stepping import touchdown_of
+from fggrl.rng import uniforms_for
+from fggrl.runtime.leg import Leg
+from fggrl.runtime.machines import MachineSpec, build_machine, default_machines, load_machine
+from fggrl.runtime.registry import Registry
+from fggrl.specs.experiment import Epoch
+
+SUPERVISOR = Registry("supervisor", "the robot: iteration cycle, speed command, five-legged cycle (sections 4-5)")
+
+
+class MachineStuck(FggrlError):
+    """No transition of the supervisor fits: the machine definition misses a case."""
+
+
+def _ignore(topic: str, message: dict) -> None:
+    pass
+
+
+def _state(code):
+    return None if code is None else decode(code)
+
+
+@SUPERVISOR.model_of
+class Supervisor:
+    """Walks a backend through an episode; ``records`` holds the StepRecords so far."""
+
+    def __init__(self, setup: Setup, backend: RobotBackend, seed, *, episode: int = 0, emit=None,
+                 machines: tuple[MachineSpec, MachineSpec] | None = None):
+        tables, L = setup.tables, setup.learning
+        self.setup, self.tables, self.L, self.backend, self.episode = setup, tables, L, backend, episode
+        self.rule = setup.robot.landing_rule
+        self.emit = emit or _ignore
+        self.uniform = uniforms_for(seed)
+        self.table = UtilityTable(L, sink=self._utility_event if emit else None)
+        self.select = Selector(tables, L, self.table, self.uniform, setup.successor_sets)
+        if emit:
+            self.select.trace = []
+        self._six_margin = tables.margins_with_deficient(())[1]
+        self._good = tables.good_lookup
+        self._from_initial = L.reading("five_legged_start") == "from-initial"
+        self._fall_reward = L.reading("fall_distributes_reward")
+        leg_spec, self.spec = machines or load_machines()
+        self.legs = [Leg(n, self.rule, self._leg_event) for n in range(1, 7)]
+        self.leg_machine = build_machine(leg_spec, self.legs)
+        self.machine = build_machine(self.spec, [self])
+        self.records: list[StepRecord] = []
+        self.p, self.five, self.v_cmd, self.epoch_now, self.margins = INITIAL, False, None, None, None
+        self.step_no, self.attempts, self.falls = 1, 0, 0
+        self.q = self.source = self.v = self.mode = self.iteration = self.outcome = None
+
+    # --- driving (the runner's side) -------------------------------------------------------------
+
+    def begin(self) -> None:
+        self._fire("start")
+
+    def new_epoch(self, epoch: Epoch) -> None:
+        self._fire("epoch", epoch=epoch)
+
+    def take_step(self, step: int) -> StepRecord:
+        """One step of the episode: runs the machine from ``ready`` until it waits in ``ready`` again."""
+        self.step_no = step
+        self._fire("step")
+        while not self.spec.waiting(self.state):
+            self._fire(self.spec.automatic[self.state])
+        return self.records[-1]
+
+    def end(self) -> None:
+        self._fire("finish")
+
+    def abort(self, reason: str) -> None:
+        self._fire("halt", reason=reason)
+
+    def _fire(self, trigger: str, **kwargs) -> None:
+        if not self.trigger(trigger, **kwargs):
+            raise MachineStuck(f"{self.spec.path}: no {trigger!r} transition from {self.state!r} fits "
+                               f"(step {self.step_no})")
+
+    # --- events ----------------------------------------------------------------------------------
+
+    @property
+    def attempt_no(self) -> int:
+        return max(self.attempts, 1)
+
+    def _where(self) -> dict:
+        return {"episode": self.episode, "step": self.step_no, "attempt": self.attempt_no}
+
+    def _leg_event(self, leg: int, move: str, a: int, b: int, v: int) -> None:
+        self.emit(topics.LEG, {**self._where(), "leg": leg, "move": move, "from": a, "to": b, "v": v,
+                               "touchdown": touchdown_of(b, v, self.rule) if move == "land" else None})
+
+    def _utility_event(self, kind: str, src=None, dst=None, before=None, after=None, factor=None, reward=None,
+                       weight=None, reason=None, **_) -> None:
+        self.emit(topics.UTILITY, {"episode": self.episode, "step": self.step_no, "kind": kind, "from": _state(src),
+                                   "to": _state(dst), "before": before, "after": after, "factor": factor,
+                                   "reward": reward, "weight": weight, "reason": reason})
+
+    def _candidates(self) -> None:
+        trace = self.select.trace
+        if trace:
+            where = self._where()
+            for state, origin, taken, reason, cycles, weight in trace:
+                self.emit(topics.CANDIDATE, {**where, "candidate": _state(state), "origin": origin, "taken": taken,
+                                             "reason": reason, "fsg_cycles": cycles, "weight": weight})
+            trace.clear()
+
+    def _reward(self, r: float, equation: str, margin) -> None:
+        self.emit(topics.REWARD, {"episode": self.episode, "step": self.step_no, "reward": r, "equation": equation,
+                                  "margin": margin, "v_commanded": self.v_cmd, "v_used": self.v})
+
+    def _command_speed(self, v: int, reason: str) -> None:
+        if v != self.v_cmd:
+            self.emit(topics.SPEED, {"episode": self.episode, "step": self.step_no, "v_commanded": v,
+                                     "v_previous": self.v_cmd, "reason": reason})
+            self.v_cmd = v
+
+    def _step_to(self, legs: str, nxt: int, r: float, source: str) -> None:
+        """Record the step P(n) -> nxt (on /fggrl/step too); nxt becomes P(n)."""
+        five = legs == "five"
+        rec = StepRecord(self.episode, self.step_no, self.epoch_now.name, legs, self.p, nxt, self.v_cmd, self.v,
+                         source, self.margins[nxt], r, self.attempts if five else 1, self.falls if five else 0,
+                         self.table.n_memorized_states(), self.table.n_transitions)
+        self.records.append(rec)
+        self.emit(topics.STEP, rec.message())
+        self.p = nxt
+
+    def _place(self, code: int) -> None:
+        for leg, s in zip(self.legs, decode(code)):
+            leg.move("place", s)
+
+    # --- registry: guards ------------------------------------------------------------------------
+
+    @SUPERVISOR.guard
+    def on_five_legs(self, ev) -> bool:
+        """The robot has fallen once: it walks by the five-legged algorithm (section 5)."""
+        return self.five
+
+    @SUPERVISOR.guard
+    def good_at_commanded_speed(self, ev) -> bool:
+        """P(n) satisfies the rule of neighbourhood and is neither -1 nor -2 at the commanded speed (4.3)."""
+        return bool(self._good[self.v_cmd][self.p])
+
+    @SUPERVISOR.guard
+    def has_candidate(self, ev) -> bool:
+        """A next state P* was chosen."""
+        return self.q is not None
+
+    @SUPERVISOR.guard
+    def stable(self, ev) -> bool:
+        """The robot did not fall: P* is quasi-static-stable (5.1)."""
+        return not self.outcome.fell
+
+    @SUPERVISOR.guard
+    def walking_on_six_legs(self, ev) -> bool:
+        """The iteration was chosen by the six-legged algorithm."""
+        return self.mode == "six"
+
+    @SUPERVISOR.guard
+    def attempts_left(self, ev) -> bool:
+        """Fewer than learning.five_legged.attempts attempts were made from P(n) (Steps 4-5)."""
+        return self.attempts < self.L.attempts
+
+    # --- registry: actions -----------------------------------------------------------------------
+
+    @SUPERVISOR.action
+    def report_transition(self, ev) -> None:
+        """Log the transition on /fggrl/supervisor."""
+        self.emit(topics.SUPERVISOR, {**self._where(), "trigger": ev.event.name, "source": self.state,
+                                      "dest": ev.transition.dest})
+
+    @SUPERVISOR.action
+    def start_robot(self, ev) -> None:
+        """Bring the robot and the legs to the initialisation state [1 1 1 1 1 1]."""
+        self.backend.start(decode(INITIAL))
+        self._place(INITIAL)
+
+    @SUPERVISOR.action
+    def command_epoch(self, ev) -> None:
+        """Take a new epoch's speed command; keep the speed until the first fall if the epoch says so."""
+        epoch: Epoch = ev.kwargs["epoch"]
+        self.epoch_now = epoch
+        self.margins = self.tables.margins_with_deficient(epoch.deficient_legs)[1]
+        if not (epoch.keep_speed_until_first_fall and not self.five and self.v_cmd is not None):
+            self._command_speed(epoch.speed, f"epoch {epoch.name}")
+
+    @SUPERVISOR.action
+    def begin_step(self, ev) -> None:
+        """A new step from P(n): no attempt made yet."""
+        self.attempts = self.falls = 0
+        self.q = None
+
+    @SUPERVISOR.action
+    def choose_at_speed(self, ev) -> None:
+        """Section 4.2: a memorized transition, a memorized state or free state generation at the commanded v."""
+        self.mode, self.v = "six", self.v_cmd
+        self.q, self.source = self.select.six_legged(self.p, self.v)
+        self._candidates()
+
+    @SUPERVISOR.action
+    def choose_slowdown(self, ev) -> None:
+        """Section 4.3: free state generation at v = 1, never the table."""
+        self.mode, self.v = "six", 1
+        self.q, self.source = self.select.slowdown(self.p)
+        self._candidates()
+
+    @SUPERVISOR.action
+    def choose_five(self, ev) -> None:
+        """Section 5, Step 1 (i-iii) at the five-legged speed; no candidate when none can be generated."""
+        self.mode, self.v = "five", self.L.five_speed
+        self.attempts += 1
+        try:
+            self.q, self.source = self.select.five_legged(self.p)
+        except NotGood:  # free state generation has nothing to start from: give up at once
+            self.q, self.attempts = None, self.L.attempts
+        self._candidates()
+
+    @SUPERVISOR.action
+    def command_touchdown(self, ev) -> None:
+        """Landing legs touch down (their sub-transition, bound to the retraction)."""
+        self.iteration = it = Iteration(self.step_no, self.attempt_no, decode(self.p), decode(self.q), self.v,
+                                        self.rule)
+        for n in it.landing_legs:
+            self.legs[n - 1].move("land", it.after[n - 1], it.v)
+
+    @SUPERVISOR.action
+    def command_lift(self, ev) -> None:
+        """Lifting legs rise to the return position."""
+        it = self.iteration
+        for n in it.lifting_legs:
+            self.legs[n - 1].move("lift", RETURN, it.v)
+
+    @SUPERVISOR.action
+    def command_retract(self, ev) -> None:
+        """Supporting legs retract v units together; lifted legs stay lifted."""
+        it = self.iteration
+        for leg, a, b in zip(self.legs, it.before, it.after):
+            if a != RETURN and b != RETURN:
+                leg.move("support", b, it.v)
+            elif a == RETURN and b == RETURN:
+                leg.move("stay", RETURN, it.v)
+
+    @SUPERVISOR.action
+    def execute(self, ev) -> None:
+        """The backend carries the iteration out; log each phase's margin."""
+        it = self.iteration
+        self.outcome = out = self.backend.execute(it)
+        where = self._where()
+        for name, legs in zip(("touchdown", "lift", "retract"), it.phase_states()):
+            self.emit(topics.PHASE, {**where, "phase": name, "legs": legs, "margin": out.phase_margins.get(name)})
+
+    @SUPERVISOR.action
+    def reward_six(self, ev) -> None:
+        """Eq. (1) from the six-legged margin of P(n+1) (the robot does not know a leg failed), table update."""
+        m = self._six_margin[self.q]
+        r = reward_eq1(m, self.v, self.v_cmd, self.setup.robot.nominal_margin_cm, self.L.slowdown_reward)
+        self._reward(r, "eq1", m)
+        self.table.end_of_iteration((self.p, self.q), r)
+        self._step_to("six", self.q, r, self.source)
+
+    @SUPERVISOR.action
+    def reward_five(self, ev) -> None:
+        """Step 2: the transition was stable, reward 1 (Eq. 5), table update."""
+        r = self.L.stable_reward
+        self._reward(r, "eq5", self.margins[self.q])
+        self.table.end_of_iteration((self.p, self.q), r)
+        self._step_to("five", self.q, r, self.source)
+
+    @SUPERVISOR.action
+    def note_fall(self, ev) -> None:
+        """Step 3: remove the failed transition at once; the first fall starts five-legged walking (section 6)."""
+        if self.mode == "six":
+            self.attempts = self.falls = 1
+        else:
+            self.falls += 1
+        self.table.remove_transition(self.p, self.q)
+        if self._fall_reward:
+            self.table.fall_reward()
+        if not self.five:
+            self.five = True
+            self._command_speed(self.epoch_now.speed, "fall: five-legged walking (section 5)")
+            if self._from_initial:
+                self.attempts = self.L.attempts
+
+    def _fall_event(self, stood_up_at) -> None:
+        self.emit(topics.FALL, {**self._where(), "state": decode(self.p), "attempted": decode(self.q),
+                                "margin": self.margins[self.q], "stood_up_at": stood_up_at})
+
+    @SUPERVISOR.action
+    def stand_up_at_p(self, ev) -> None:
+        """Step 3: stand the robot up at P(n) to try again."""
+        legs = decode(self.p)
+        self._fall_event(legs)
+        self.backend.stand_up(legs)
+        self._place(self.p)
+
+    @SUPERVISOR.action
+    def stay_down(self, ev) -> None:
+        """The last attempt fell: log the fall; the robot is reinitialised instead of standing up at P(n)."""
+        self._fall_event(None)
+
+    @SUPERVISOR.action
+    def give_up(self, ev) -> None:
+        """Step 6: reward -1.5 over the history, clear it, stand at the initialisation state."""
+        self.v = self.L.five_speed
+        r = self.L.give_up_reward
+        self._reward(r, "eq5", None)
+        self.table.end_of_iteration(None, r, reset=True)
+        self._step_to("five", INITIAL, r, "reset")
+        self.backend.stand_up(decode(INITIAL))
+        self._place(INITIAL)
+
+    @SUPERVISOR.action
+    def stop_robot(self, ev) -> None:
+        """Leave the robot in its safe stop."""
+        self.backend.stop(ev.kwargs.get("reason", "end of the episode"))
+
+
+def load_machines(leg=None, supervisor=None) -> tuple[MachineSpec, MachineSpec]:
+    """The leg and supervisor machine definitions (default: machines/leg.toml, machines/supervisor.toml)."""
+    from fggrl.runtime.leg import LEG
+
+    leg_path, sup_path = default_machines()
+    return load_machine(leg or leg_path, LEG), load_machine(supervisor or sup_path, SUPERVISOR)
