@@ -1,0 +1,82 @@
+"""Render docs/log-topics.md from fggrl.log.topics: ``python -m fggrl.log.docs docs/log-topics.md``."""
+
+from __future__ import annotations
+
+import sys
+
+from fggrl.log.topics import LOG_FORMAT, METADATA_KEYS, TOPICS
+from fggrl.log.writer import FLUSH_INTERVAL
+
+_HEADER = f"""\
+# fggrl log topics
+
+<!-- Generated from fggrl/log/topics.py by `python -m fggrl.log.docs docs/log-topics.md`; do not edit. -->
+
+A run's log is an MCAP file with profile `fggrl` (log format {LOG_FORMAT}). Each topic is a channel with
+message encoding `json` and a `jsonschema` schema whose name is the schema title below. Every field is
+required and no other field is allowed; optional values are `null`. A *state* is an array of six
+leg-states 0..5, leg 1 first, e.g. `[4, 3, 0, 4, 0, 5]` for the paper's `[4 3 0 4 0 5]`.
+Message log times are nanoseconds since the Unix epoch.
+
+The file also holds a metadata record named `fggrl`:
+
+| key | meaning |
+|---|---|
+"""
+
+_FOOTER = f"""
+## Files and recovery
+
+Specs are stored as attachments (name = file name). Messages go into small zstd chunks and the writer
+flushes the current chunk every {FLUSH_INTERVAL} s while there is something new, so a run that is killed leaves a
+file whose events up to about {FLUSH_INTERVAL} s before the end can be read back (`fggrl.log.reader.read_log`,
+`fggrl log info`).
+
+## CSV export
+
+`fggrl log export LOG --topic T --csv` writes one row per message: `log_time_ns`, then the fields in the
+order above. A state is one cell `4 3 0 4 0 5` (space-separated, read by pandas as a string); `null` is an
+empty cell; booleans are `true` / `false`.
+"""
+
+
+def _type(s: dict) -> str:
+    """A field's JSON Schema as a short phrase."""
+    types = s["type"] if isinstance(s["type"], list) else [s["type"]]
+    kind = types[0]
+    if "enum" in s:
+        text = " or ".join(f'`"{v}"`' for v in s["enum"])
+    elif kind == "array":
+        text = f"state ({s['minItems']} ints {s['items']['minimum']}..{s['items']['maximum']})"
+    elif kind == "integer" and "maximum" in s:
+        text = f"int {s['minimum']}..{s['maximum']}"
+    elif kind == "integer" and "minimum" in s:
+        text = f"int >= {s['minimum']}"
+    else:
+        text = {"integer": "int", "boolean": "bool"}.get(kind, kind)
+    return text + (" or null" if "null" in types else "")
+
+
+def render() -> str:
+    """The whole of docs/log-topics.md."""
+    out = [_HEADER]
+    out += [f"| `{k}` | {v} |\n" for k, v in METADATA_KEYS.items()]
+    for t in TOPICS:
+        out.append(f"\n## `{t.name}` ({t.title})\n\n{t.doc}\n\n| field | type | meaning |\n|---|---|---|\n")
+        out += [f"| `{name}` | {_type(s)} | {doc} |\n" for name, s, doc in t.fields]
+    out.append(_FOOTER)
+    return "".join(out)
+
+
+def main(argv: list[str]) -> int:
+    text = render()
+    if argv:
+        with open(argv[0], "w", encoding="utf-8") as f:
+            f.write(text)
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,101 @@
+"""Summaries and CSV export of a log, for ``fggrl log info`` and ``fggrl log export``.
+
+CSV layout (one row per message, for ``pandas.read_csv``): the first column is ``log_time_ns``,
+then the topic's fields in schema order. A state (or any array of numbers) is one cell of
+space-separated values, ``4 3 0 4 0 5``, which pandas keeps as a string, so states can be grouped
+and counted and fggrl.model.state.parse reads them back; split one with
+``df.state.str.split(expand=True).astype(int)``. null is an empty cell (NaN), booleans are
+``true``/``false``, other nested values are compact JSON.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import Counter
+from datetime import datetime, timezone
+
+from fggrl.log.errors import LogError
+from fggrl.log.reader import LogContents, read_log
+from fggrl.log.topics import RUN, STEP, TOPICS
+
+
+def info(path) -> dict:
+    """What ``fggrl log info`` shows, as plain data."""
+    log = read_log(path)
+    counts = Counter(t for t, _, _ in log.messages)
+    order = [t.name for t in TOPICS if t.name in counts] + sorted(set(counts) - {t.name for t in TOPICS})
+    times = [t for _, t, _ in log.messages]
+    runs = list(log.of(RUN))
+    return {
+        "path": log.path,
+        "bytes": log.size,
+        "complete": log.complete,
+        "recovered": log.recovered,
+        "library": log.library,
+        "fggrl_version": log.metadata.get("fggrl_version"),
+        "seed": log.metadata.get("seed"),
+        "metadata_keys": sorted(log.metadata),
+        "attachments": [{"name": a.name, "media_type": a.media_type, "bytes": len(a.data)}
+                        for a in log.attachments.values()],
+        "messages": len(log.messages),
+        "topics": {t: counts[t] for t in order},
+        "start_ns": min(times, default=None),
+        "end_ns": max(times, default=None),
+        "duration_s": (max(times) - min(times)) / 1e9 if times else 0.0,
+        "episodes": len({m.get("episode") for m in log.of(STEP)}),
+        "steps": counts[STEP],
+        "outcome": runs[-1].get("event") if runs and runs[-1].get("event") != "start" else None,
+    }
+
+
+def format_info(d: dict) -> str:
+    """The info dict as the aligned text ``fggrl log info`` prints."""
+    def when(ns):
+        return datetime.fromtimestamp(ns / 1e9, timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+    rows = [
+        ("log", f"{d['path']} ({d['bytes']:,} bytes)"),
+        ("status", "complete" if d["complete"] else f"INCOMPLETE: {d['recovered']}"),
+        ("written by", f"fggrl {d['fggrl_version'] or '?'} ({d['library']})"),
+        ("seed", d["seed"] if d["seed"] is not None else "(none)"),
+        ("time", f"{when(d['start_ns'])}, {d['duration_s']:.3f} s" if d["start_ns"] is not None else "(no messages)"),
+        ("outcome", d["outcome"] or "(no end event: the run was killed, or is still running)"),
+        ("episodes", f"{d['episodes']} ({d['steps']:,} steps)"),
+        ("messages", f"{d['messages']:,}"),
+    ]
+    width = max(len(t) for t in d["topics"]) if d["topics"] else 0
+    rows += [("", f"{t:<{width}}  {n:>9,}") for t, n in d["topics"].items()]
+    rows.append(("metadata", ", ".join(d["metadata_keys"])))
+    rows += [("attachment", f"{a['name']} ({a['media_type']}, {a['bytes']:,} bytes)") for a in d["attachments"]]
+    return "\n".join(f"{k:<11} {v}".rstrip() for k, v in rows)
+
+
+def export_csv(path, topic: str, out_stream) -> int:
+    """Write the messages of ``topic`` in the log at ``path`` as CSV; returns the number of rows."""
+    return write_csv(read_log(path), topic, out_stream)
+
+
+def write_csv(log: LogContents, topic: str, out_stream) -> int:
+    """Like export_csv, from a log already read."""
+    if topic not in log.schemas:
+        raise LogError(f"{log.path} has no topic {topic} (it has {', '.join(sorted(log.schemas)) or 'none'})")
+    rows = [(ns, m) for t, ns, m in log.messages if t == topic]
+    columns = list(log.schemas[topic].get("properties", {}))
+    columns += [k for k in dict.fromkeys(k for _, m in rows for k in m) if k not in columns]
+    out = csv.writer(out_stream, lineterminator="\n")
+    out.writerow(["log_time_ns", *columns])
+    out.writerows([ns, *(_cell(m.get(c)) for c in columns)] for ns, m in rows)
+    return len(rows)
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+        return " ".join(map(str, value))
+    if isinstance(value, (list, dict)):
+        return json.dumps(value, separators=(",", ":"))
+    return str(value)

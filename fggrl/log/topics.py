@@ -1,0 +1,191 @@
+"""Every topic of an fggrl log, with its JSON Schema and a one-line doc: the single place they are defined.
+
+Each message is one JSON object; every field listed is required (optional values are ``null``) and no
+other field is allowed. States are arrays of six leg-states 0..5, leg 1 first (``[4, 3, 0, 4, 0, 5]``).
+``docs/log-topics.md`` is generated from this module (``python -m fggrl.log.docs docs/log-topics.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+STEP = "/fggrl/step"
+LEG = "/fggrl/leg"
+SUPERVISOR = "/fggrl/supervisor"
+CANDIDATE = "/fggrl/candidate"
+UTILITY = "/fggrl/utility"
+REWARD = "/fggrl/reward"
+FALL = "/fggrl/fall"
+SPEED = "/fggrl/speed"
+PHASE = "/fggrl/phase"
+SERIAL = "/fggrl/serial"
+RUN = "/fggrl/run"
+
+# --- field types --------------------------------------------------------------------------------
+
+
+def _nullable(schema: dict) -> dict:
+    return {**schema, "type": [schema["type"], "null"]}
+
+
+def _enum(*values: str) -> dict:
+    return {"type": "string", "enum": list(values)}
+
+
+def _int(lo: int | None = None, hi: int | None = None) -> dict:
+    s: dict = {"type": "integer"}
+    if lo is not None:
+        s["minimum"] = lo
+    if hi is not None:
+        s["maximum"] = hi
+    return s
+
+
+_STATE = {"type": "array", "items": _int(0, 5), "minItems": 6, "maxItems": 6}
+_NUMBER = {"type": "number"}
+_STRING = {"type": "string"}
+_SPEED = _int(1, 4)
+_ORIGINS = ("memorized-transition", "memorized-state", "fsg")
+
+_EPISODE = ("episode", _int(0), "episode number")
+_STEP = ("step", _int(1), "step number within the episode, 1-based")
+_ATTEMPT = ("attempt", _int(1), "attempt number within the step, 1-based (always 1 on six legs)")
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic: its name, schema title, one-line doc and fields ``(name, JSON Schema, doc)``."""
+
+    name: str
+    title: str
+    doc: str
+    fields: tuple[tuple[str, dict, str], ...]
+
+    @property
+    def schema(self) -> dict:
+        return {
+            "$schema": "https://json-schema.org/draft/2020-12/schema",
+            "title": self.title,
+            "description": self.doc,
+            "type": "object",
+            "properties": {name: {**s, "description": doc} for name, s, doc in self.fields},
+            "required": [name for name, _, _ in self.fields],
+            "additionalProperties": False,
+        }
+
+
+TOPICS: tuple[Topic, ...] = (
+    Topic(STEP, "fggrl.Step",
+          "One step taken: P(n) -> P(n+1), how it was chosen, and the learning table's size after it.", (
+        _EPISODE, _STEP,
+        ("epoch", _STRING, "epoch name, as in the experiment spec (Table 1: A to E)"),
+        ("legs", _enum("six", "five"), "which algorithm chose the step"),
+        ("state", _STATE, "P(n), the state before the step"),
+        ("next", _STATE, "P(n+1), the state after the step"),
+        ("v_commanded", _SPEED, "commanded speed, units per iteration"),
+        ("v_used", _SPEED, "speed the step was taken at (1 while slowing down)"),
+        ("source", _enum(*_ORIGINS, "reset"), "where P(n+1) came from"),
+        ("margin", _nullable(_NUMBER), "quasi-static stability margin of P(n+1) in cm; null if it has none"),
+        ("reward", _NUMBER, "reinforcement given for the step (Eq. 1 or Eq. 5)"),
+        ("attempts", _int(0), "attempts made at this step (1 on six legs)"),
+        ("falls", _int(0), "falls during the step"),
+        ("memorized_states", _int(0), "memorized states after the step"),
+        ("memorized_transitions", _int(0), "memorized transitions after the step"),
+    )),
+    Topic(LEG, "fggrl.Leg", "One leg's transition in one iteration (the leg machine).", (
+        _EPISODE, _STEP, _ATTEMPT,
+        ("leg", _int(1, 6), "leg number, 1 rear-left clockwise to 6 rear-right"),
+        ("move", _enum("support", "lift", "stay", "land"), "the move's name (DESIGN section 1)"),
+        ("from", _int(0, 5), "leg-state before the iteration"),
+        ("to", _int(0, 5), "leg-state after the iteration"),
+        ("v", _SPEED, "speed of the iteration"),
+        ("touchdown", _nullable(_int(1, 5)), "touchdown position t of a landing leg; null otherwise"),
+    )),
+    Topic(SUPERVISOR, "fggrl.Supervisor", "One transition of the robot-level supervisor machine.", (
+        _EPISODE, _STEP, _ATTEMPT,
+        ("trigger", _STRING, "the machine trigger that fired"),
+        ("source", _STRING, "supervisor state before"),
+        ("dest", _STRING, "supervisor state after"),
+    )),
+    Topic(CANDIDATE, "fggrl.Candidate", "One candidate next state, generated or recalled, and whether it was taken.", (
+        _EPISODE, _STEP, _ATTEMPT,
+        ("candidate", _nullable(_STATE), "the candidate state; null when none was drawn"),
+        ("origin", _enum(*_ORIGINS), "how the candidate was found"),
+        ("taken", {"type": "boolean"}, "whether the robot moved to it"),
+        ("reason", _STRING, "why it was taken or not"),
+        ("fsg_cycles", _nullable(_int(0)), "free state generation cycles it took; null if not generated"),
+        ("weight", _nullable(_NUMBER), "its selection weight; null if not drawn by weight"),
+    )),
+    Topic(UTILITY, "fggrl.Utility", "One update of the utility table (section 4.1, DESIGN section 4).", (
+        _EPISODE, _STEP,
+        ("kind", _enum("evaporate", "initialise", "reward", "remove-transition", "remove-state", "clear-history"),
+         "which update"),
+        ("from", _nullable(_STATE), "source state P of the transition or state; null if the update is global"),
+        ("to", _nullable(_STATE), "target state Q of the transition; null if none"),
+        ("before", _nullable(_NUMBER), "utility (or, for remove-state, utility sum) before"),
+        ("after", _nullable(_NUMBER), "utility after"),
+        ("factor", _nullable(_NUMBER), "evaporation factor"),
+        ("reward", _nullable(_NUMBER), "reward distributed"),
+        ("weight", _nullable(_NUMBER), "Eq. (3) weight of this transition's share"),
+        ("reason", _nullable(_STRING), "why, for removals (e.g. fall, below-min-transition)"),
+    )),
+    Topic(REWARD, "fggrl.Reward", "The reinforcement of one step.", (
+        _EPISODE, _STEP,
+        ("reward", _NUMBER, "the reinforcement"),
+        ("equation", _enum("eq1", "eq5"), "Eq. (1) six legs, Eq. (5) five legs"),
+        ("margin", _nullable(_NUMBER), "stability margin it was computed from, cm"),
+        ("v_commanded", _SPEED, "commanded speed"),
+        ("v_used", _SPEED, "speed used"),
+    )),
+    Topic(FALL, "fggrl.Fall", "The robot fell attempting a transition.", (
+        _EPISODE, _STEP, _ATTEMPT,
+        ("state", _STATE, "P, the state the attempt started from"),
+        ("attempted", _STATE, "the state the robot tried to reach"),
+        ("margin", _nullable(_NUMBER), "margin of the attempted state in cm; null if it has no support"),
+        ("stood_up_at", _nullable(_STATE), "state the robot stood up at; null if it was reinitialised"),
+    )),
+    Topic(SPEED, "fggrl.Speed", "A speed command.", (
+        _EPISODE, _STEP,
+        ("v_commanded", _SPEED, "the new commanded speed"),
+        ("v_previous", _nullable(_SPEED), "the previous commanded speed; null at the first command"),
+        ("reason", _STRING, "why (epoch table, user, leg failure...)"),
+    )),
+    Topic(PHASE, "fggrl.Phase", "One phase of an iteration (touchdown, lift, retract) and its margin.", (
+        _EPISODE, _STEP, _ATTEMPT,
+        ("phase", _enum("touchdown", "lift", "retract"), "the phase just completed"),
+        ("legs", _STATE, "leg-states at the end of the phase"),
+        ("margin", _nullable(_NUMBER), "stability margin at the end of the phase, cm; null if unsupported"),
+    )),
+    Topic(SERIAL, "fggrl.Serial", "Bytes exchanged with a serial device; data is latin-1 text (see serial_text).", (
+        ("time_ns", _int(0), "time of the exchange, ns since the Unix epoch"),
+        ("direction", _enum("tx", "rx"), "tx sent to the device, rx received from it"),
+        ("data", _STRING, "the bytes, each as the character of the same code (latin-1); JSON escapes control bytes"),
+    )),
+    Topic(RUN, "fggrl.Run", "The run's start and end.", (
+        ("event", _enum("start", "end", "interrupted", "fault"), "start; normal end; Ctrl-C or signal; error"),
+        ("detail", _STRING, "free text: the command, the exit reason or the error"),
+    )),
+)
+
+BY_NAME: dict[str, Topic] = {t.name: t for t in TOPICS}
+SCHEMAS: dict[str, dict] = {t.name: t.schema for t in TOPICS}
+
+# Keys of the "fggrl" metadata record. The writer fills fggrl_version and log_format when the caller does not.
+LOG_FORMAT = "1"
+METADATA_KEYS: dict[str, str] = {
+    "fggrl_version": "version of the fggrl package that wrote the log",
+    "log_format": "version of this topic list (currently " + LOG_FORMAT + ")",
+    "seed": "the run's random seed",
+    "command": "the command line of the run",
+    "spec.<name>": "TOML text of each spec the run used (e.g. spec.robot, spec.learning, spec.experiment)",
+}
+
+
+def serial_text(data: bytes) -> str:
+    """The ``data`` field of a /fggrl/serial message: lossless, readable for ASCII protocols."""
+    return bytes(data).decode("latin-1")
+
+
+def serial_bytes(text: str) -> bytes:
+    """The bytes of a /fggrl/serial ``data`` field."""
+    return text.encode("latin-1")
