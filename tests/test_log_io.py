@@ -365,6 +365,7 @@ def test_info_summarises_a_log(tmp_path):
     assert d["metadata_keys"] == ["fggrl_version", "log_format", "seed", "spec.robot"]
     text = format_info(d)
     assert "complete" in text and "/fggrl/step" in text and "robot.toml" in text
+    assert "log times 0.000 to 0.000 s (a logical clock)" in text and "1970" not in text
 
 
 def test_export_csv_round_trip(tmp_path):

@@ -19,6 +19,8 @@ from fggrl.log.errors import LogError
 from fggrl.log.reader import LogContents, read_log
 from fggrl.log.topics import RUN, STEP, TOPICS
 
+_YEAR_2000_NS = 946_684_800 * 10**9
+
 
 def info(path) -> dict:
     """What ``fggrl log info`` shows, as plain data."""
@@ -42,7 +44,7 @@ def info(path) -> dict:
         "topics": {t: counts[t] for t in order},
         "start_ns": min(times, default=None),
         "end_ns": max(times, default=None),
-        "duration_s": (max(times) - min(times)) / 1e9 if times else 0.0,
+        "duration_s": (max(times) - min(times)) / 1e9 if times else 0.0,  # span of the log times
         "episodes": len({m.get("episode") for m in log.of(STEP)}),
         "steps": counts[STEP],
         "outcome": runs[-1].get("event") if runs and runs[-1].get("event") != "start" else None,
@@ -51,15 +53,19 @@ def info(path) -> dict:
 
 def format_info(d: dict) -> str:
     """The info dict as the aligned text ``fggrl log info`` prints."""
-    def when(ns):
-        return datetime.fromtimestamp(ns / 1e9, timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    def when(start, span):
+        if start is None:
+            return "(no messages)"
+        if start < _YEAR_2000_NS:  # a logical clock (fggrl run stamps step * 1 s + event number)
+            return f"log times {start / 1e9:.3f} to {(start + span * 1e9) / 1e9:.3f} s (a logical clock)"
+        return f"{datetime.fromtimestamp(start / 1e9, timezone.utc):%Y-%m-%d %H:%M:%S} UTC, {span:.3f} s"
 
     rows = [
         ("log", f"{d['path']} ({d['bytes']:,} bytes)"),
         ("status", "complete" if d["complete"] else f"INCOMPLETE: {d['recovered']}"),
         ("written by", f"fggrl {d['fggrl_version'] or '?'} ({d['library']})"),
         ("seed", d["seed"] if d["seed"] is not None else "(none)"),
-        ("time", f"{when(d['start_ns'])}, {d['duration_s']:.3f} s" if d["start_ns"] is not None else "(no messages)"),
+        ("time", when(d["start_ns"], d["duration_s"])),
         ("outcome", d["outcome"] or "(no end event: the run was killed, or is still running)"),
         ("episodes", f"{d['episodes']} ({d['steps']:,} steps)"),
         ("messages", f"{d['messages']:,}"),

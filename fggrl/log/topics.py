@@ -177,7 +177,9 @@ METADATA_KEYS: dict[str, str] = {
     "log_format": "version of this topic list (currently " + LOG_FORMAT + ")",
     "seed": "the run's random seed",
     "command": "the command line of the run",
+    "backend": "the robot backend (sim or serial)",
     "spec.<name>": "TOML text of each spec the run used (e.g. spec.robot, spec.learning, spec.experiment)",
+    "spec.machine.<name>": "TOML text of each state machine definition (e.g. spec.machine.leg)",
 }
 
 
