@@ -109,12 +109,13 @@ def run(args) -> int:
     steps = args.steps or setup.experiment.total_steps
     out = Path(args.out) if args.out else _default_out(setup.experiment.name, args.seed)
     t0 = time.perf_counter()
-    with open_log(out, setup, machines, args.seed, _command(args, setup, steps)) as writer:
-        recorder = Recorder(writer)
-        run_event(recorder, "start", f"{_command(args, setup, steps)} (wall clock {time.strftime('%Y-%m-%dT%H:%M:%S%z')})")
-        backend = None
+    command = _command(args, setup, steps)
+    recorder = Recorder()
+    backend = _backend(args, setup, recorder)
+    with open_log(out, setup, machines, seed=args.seed, command=command, backend=args.backend) as writer:
+        recorder.writer = writer
+        run_event(recorder, "start", f"{command} (wall clock {time.strftime('%Y-%m-%dT%H:%M:%S%z')})")
         try:
-            backend = _backend(args, setup, recorder)
             records = run_episode(setup, args.seed, backend=backend, recorder=recorder, steps=steps,
                                   machines=machines, progress=_progress(args.progress or sys.stderr.isatty()))
         except KeyboardInterrupt:
@@ -126,8 +127,7 @@ def run(args) -> int:
             raise RunStopped(f"stopped at step {recorder.step}: {problem}; the log {out} holds the run so far") \
                 from None
         finally:
-            if backend is not None:
-                backend.close()
+            backend.close()
         wall = time.perf_counter() - t0
         run_event(recorder, "end", f"{len(records)} steps in {wall:.3f} s wall")
         events = recorder.count

@@ -18,7 +18,7 @@ from pathlib import Path
 from fggrl.errors import SpecError
 from fggrl.runtime.registry import ACTION, GUARD, Registry
 from fggrl.specs.paths import MACHINES_DIR
-from fggrl.specs.schema import Field, ListOf, read_toml, validate_table
+from fggrl.specs.schema import Field, ListOf, load_text, read_toml, validate_table
 
 SEPARATOR = "."
 ANY = "*"
@@ -144,23 +144,33 @@ def load_machine(path, registry: Registry | None = None) -> MachineSpec:
     """Read and validate a machine file; ``registry`` defaults to the one its ``machine.model`` names."""
     path = machine_path(path)
     data = validate_table(read_toml(path), MACHINE_SCHEMA, path)
-    m = data["machine"]
+    return _Checker(str(path), data, path.read_text(), _registry(data, path, registry)).spec()
+
+
+def machine_from_text(text: str, where: str, registry: Registry | None = None) -> MachineSpec:
+    """Like ``load_machine`` for a definition that is not a file (one stored in a log); ``where`` names it."""
+    data = load_text(text, where, MACHINE_SCHEMA)
+    return _Checker(where, data, text, _registry(data, where, registry)).spec()
+
+
+def _registry(data: dict, where, registry: Registry | None) -> Registry:
+    model = data["machine"]["model"]
     if registry is None:
         from fggrl.runtime.registry import registries
 
         known = registries()
-        if m["model"] not in known:
-            raise SpecError(path, "machine.model", f"unknown model {m['model']!r} (expected one of: "
-                                                   f"{', '.join(sorted(known))})")
-        registry = known[m["model"]]
-    elif m["model"] != registry.model:
-        raise SpecError(path, "machine.model", f"expected {registry.model!r}, got {m['model']!r}")
-    return _Checker(path, data, registry).spec()
+        if model not in known:
+            raise SpecError(where, "machine.model", f"unknown model {model!r} (expected one of: "
+                                                    f"{', '.join(sorted(known))})")
+        return known[model]
+    if model != registry.model:
+        raise SpecError(where, "machine.model", f"expected {registry.model!r}, got {model!r}")
+    return registry
 
 
 class _Checker:
-    def __init__(self, path: Path, data: dict, registry: Registry):
-        self.path, self.data, self.registry = path, data, registry
+    def __init__(self, path: str, data: dict, text: str, registry: Registry):
+        self.path, self.data, self.text, self.registry = path, data, text, registry
 
     def fail(self, key: str, problem: str):
         raise SpecError(self.path, key, problem)
@@ -170,8 +180,7 @@ class _Checker:
         states = tuple(self._state(s, f"states[{i}]", "") for i, s in enumerate(self.data["states"]))
         self._callbacks(m, ("before_state_change",), ACTION, "machine")
         spec = MachineSpec(m["name"], m["model"], m["doc"], "", tuple(m["external"]), (),
-                           tuple(m["before_state_change"]), states, (), str(self.path), self.path.read_text(),
-                           self.registry)
+                           tuple(m["before_state_change"]), states, (), self.path, self.text, self.registry)
         by_name = {s.name: s for s in spec.all_states()}
         self.by_name, self.leaves = by_name, set(spec.leaves())
         spec.initial = self._leaf(str(m["initial"]), "machine.initial")

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fggrl import __version__
 from fggrl.log import topics
 
 STEP_NS = 1_000_000_000
@@ -17,9 +16,12 @@ TOML = "application/toml"
 
 
 class Recorder:
-    """The ``emit(topic, message)`` of a run: writes to ``writer`` (``.write(topic, message, log_time_ns)``)."""
+    """The ``emit(topic, message)`` of a run: writes to ``writer`` (``.write(topic, message, log_time_ns)``).
 
-    def __init__(self, writer):
+    The writer may be given later (``recorder.writer = ...``), before the first event.
+    """
+
+    def __init__(self, writer=None):
         self.writer = writer
         self.step = self.seq = self.count = 0
 
@@ -52,12 +54,22 @@ def run_texts(setup, machines) -> dict[str, str]:
     return texts
 
 
-def open_log(path: Path, setup, machines, seed, command: str):
-    """A LogWriter for a run at ``path``, holding the specs, machines, seed and version."""
+def machines_from_metadata(metadata: dict[str, str], origin: str = "log"):
+    """The leg and supervisor machines a log stores (``spec.machine.leg``, ``spec.machine.supervisor``)."""
+    from fggrl.runtime.leg import LEG
+    from fggrl.runtime.machines import machine_from_text
+    from fggrl.runtime.supervisor import SUPERVISOR
+
+    return tuple(machine_from_text(metadata[f"spec.machine.{r.model}"], f"{origin} spec.machine.{r.model}", r)
+                 for r in (LEG, SUPERVISOR))
+
+
+def open_log(path: Path, setup, machines, *, seed, command: str, backend: str = "sim"):
+    """A LogWriter for a run at ``path``, holding the specs, machines, seed, backend and (by the writer) version."""
     from fggrl.log import LogWriter
 
     texts = run_texts(setup, machines)
-    writer = LogWriter(path, metadata={"seed": str(seed), "command": command, **texts})
+    writer = LogWriter(path, metadata={"seed": str(seed), "command": command, "backend": backend, **texts})
     for key, text in texts.items():
         writer.attach(key.removeprefix("spec.") + ".toml", text.encode(), TOML)
     return writer
@@ -67,4 +79,3 @@ def run_event(emit, event: str, detail: str) -> None:
     emit(topics.RUN, {"event": event, "detail": detail})
 
 
-__all__ = ["Recorder", "MemoryWriter", "open_log", "run_event", "STEP_NS", "__version__"]

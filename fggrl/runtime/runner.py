@@ -45,7 +45,6 @@ def run_episode(setup: Setup, seed, *, backend: RobotBackend | None = None, reco
         clock(n + 1)
         sup.end()
     except BaseException as exc:
-        clock(sup.step_no + 1)
         if sup.state not in sup.spec.final:
             try:
                 sup.abort(f"{type(exc).__name__}: {exc}")

@@ -50,11 +50,11 @@ class Supervisor:
         tables, L = setup.tables, setup.learning
         self.setup, self.tables, self.L, self.backend, self.episode = setup, tables, L, backend, episode
         self.rule = setup.robot.landing_rule
-        self.emit = emit or _ignore
+        self.emit, self.logging = emit or _ignore, emit is not None
         self.uniform = uniforms_for(seed)
-        self.table = UtilityTable(L, sink=self._utility_event if emit else None)
+        self.table = UtilityTable(L, sink=self._utility_event if self.logging else None)
         self.select = Selector(tables, L, self.table, self.uniform, setup.successor_sets)
-        if emit:
+        if self.logging:
             self.select.trace = []
         self._six_margin = tables.margins_with_deficient(())[1]
         self._good = tables.good_lookup
@@ -141,7 +141,8 @@ class Supervisor:
                          source, self.margins[nxt], r, self.attempts if five else 1, self.falls if five else 0,
                          self.table.n_memorized_states(), self.table.n_transitions)
         self.records.append(rec)
-        self.emit(topics.STEP, rec.message())
+        if self.logging:
+            self.emit(topics.STEP, rec.message())
         self.p = nxt
 
     def _place(self, code: int) -> None:

@@ -1,0 +1,141 @@
+"""The machine definitions: loading, the fixed registry, load-time errors, rendering (DESIGN section 5)."""
+
+import itertools
+import textwrap
+
+import pytest
+
+from fggrl.cli import main
+from fggrl.errors import SpecError
+from fggrl.model.state import RETURN, SPEEDS
+from fggrl.model.stepping import LANDING_RULES, leg_move_name
+from fggrl.runtime.leg import LEG, Leg, MoveRefused
+from fggrl.runtime.machines import build_machine, load_machine
+from fggrl.runtime.render import to_mermaid, to_text
+from fggrl.runtime.supervisor import SUPERVISOR, Supervisor
+from fggrl.specs.paths import MACHINES_DIR
+
+MOVES = ("support", "lift", "stay", "land")
+
+
+def test_shipped_machines_load():
+    leg = load_machine("leg")
+    sup = load_machine("supervisor")
+    assert leg.leaves() == ["0", "1", "2", "3", "4", "5"] and not leg.hierarchical
+    assert sup.hierarchical and sup.initial == "idle"
+    assert {"six.at_speed", "six.slowing", "five.attempt", "five.fallen", "five.standing_up", "iteration.touchdown",
+            "iteration.lift", "iteration.retract", "iteration.judge", "reinitialise"} <= set(sup.leaves())
+    # one automatic trigger per busy state; the supervisor waits only where the runner acts
+    assert {s for s in sup.leaves() if sup.waiting(s)} == {"idle", "ready", "finished", "stopped"}
+
+
+def test_registry_names_are_model_methods():
+    for reg, cls in ((LEG, Leg), (SUPERVISOR, Supervisor)):
+        assert reg.model_class is cls and reg.entries
+        for name in reg.entries:
+            assert callable(getattr(cls, name)), name
+
+
+@pytest.mark.parametrize("rule", LANDING_RULES)
+def test_leg_guards_accept_exactly_the_legal_moves(rule):
+    """Every (leg-state, target, speed, move): the machine fires iff leg_move_name says so (section 1)."""
+    spec = load_machine("leg")
+    for s, t, v, move in itertools.product(range(6), range(6), SPEEDS, MOVES):
+        leg = Leg(1, rule, lambda *a: None)
+        build_machine(spec, [leg], initial=str(s))
+        legal = leg_move_name(s, t, v, rule) == move
+        if legal:
+            leg.move(move, t, v)
+            assert leg.position == t
+        else:
+            with pytest.raises(MoveRefused):
+                leg.move(move, t, v)
+            assert leg.position == s
+
+
+def test_place_has_no_speed_rule():
+    leg = Leg(3, "touchdown-then-retract", lambda *a: None)
+    build_machine(load_machine("leg"), [leg])
+    for t in (0, 5, 2, RETURN):
+        leg.move("place", t)
+        assert leg.position == t
+
+
+# --- load-time errors -------------------------------------------------------------------------------
+
+SUPERVISOR_TEXT = (MACHINES_DIR / "supervisor.toml").read_text()
+LEG_TEXT = (MACHINES_DIR / "leg.toml").read_text()
+
+
+def _write(tmp_path, text, name="m.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+BROKEN = {
+    "unknown-guard": (SUPERVISOR_TEXT.replace('conditions = ["attempts_left"]', 'conditions = ["attempts_left", "os.system"]'),
+                      "transitions[", "unknown guard 'os.system'"),
+    "action-as-guard": (SUPERVISOR_TEXT.replace('conditions = ["stable"]', 'conditions = ["give_up"]'),
+                        ".conditions[0]", "'give_up' is a registered action, not a guard"),
+    "unknown-action": (LEG_TEXT.replace('after = ["report_move"]\ndoc = "rise', 'after = ["print"]\ndoc = "rise'),
+                       ".after[0]", "unknown action 'print'"),
+    "unknown-key": (SUPERVISOR_TEXT.replace('name = "idle"\n', 'name = "idle"\non_entry = ["give_up"]\n'),
+                    "states[0].on_entry", "unknown key"),
+    "unreachable": (SUPERVISOR_TEXT.replace('[[transitions]]\ntrigger = "resume"', '[[transitions]]\ntrigger = "resume"\n'
+                                            'conditions = ["stable"]\n') + textwrap.dedent('''
+                        [[states]]
+                        name = "nowhere"
+                        doc = "no transition leads here"
+                        '''),
+                    "states[", "state 'nowhere' is unreachable from the initial state 'idle'"),
+    "no-source": (LEG_TEXT.replace('trigger = "stay"\nsource = 0', 'trigger = "stay"\nsource = []'),
+                  ".source", "trigger 'stay' has no source state"),
+    "external-without-transition": (LEG_TEXT.replace('external = ["support",', 'external = ["hop", "support",'),
+                                    "machine.external[0]", "trigger 'hop' has no transition"),
+    "unknown-state": (SUPERVISOR_TEXT.replace('dest = "five.standing_up"', 'dest = "five.standing"'),
+                      ".dest", "unknown state 'five.standing'"),
+    "two-automatic": (SUPERVISOR_TEXT.replace('trigger = "recover"\nsource = "five.fallen"\ndest = "reinitialise"',
+                                              'trigger = "fall_back"\nsource = "five.fallen"\ndest = "reinitialise"'),
+                      ".trigger", "at most one"),
+    "dead-end": (SUPERVISOR_TEXT.replace('final = ["finished", "stopped"]', 'final = ["finished"]').replace(
+        'source = "*"\ndest = "stopped"', 'source = "ready"\ndest = "stopped"'),
+        "states[", "dead end"),
+    "clash": (SUPERVISOR_TEXT.replace('trigger = "resume"', 'trigger = "execute"'),
+              ".trigger", "clashes"),
+    "unknown-model": (LEG_TEXT.replace('model = "leg"', 'model = "tripod"'), "machine.model", "unknown model 'tripod'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN))
+def test_load_time_errors_name_file_and_entry(tmp_path, case):
+    text, key, problem = BROKEN[case]
+    assert text != SUPERVISOR_TEXT and text != LEG_TEXT
+    path = _write(tmp_path, text)
+    with pytest.raises(SpecError) as err:
+        load_machine(path)
+    msg = str(err.value)
+    assert msg.startswith(str(path)) and key in err.value.key and problem in msg, msg
+
+
+@pytest.mark.parametrize("case", ["unknown-guard", "unknown-key", "unreachable"])
+def test_cli_reports_machine_errors_in_one_line(tmp_path, capsys, case):
+    path = _write(tmp_path, BROKEN[case][0])
+    assert main(["machines", "show", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and str(path) in err and BROKEN[case][2] in err
+
+
+def test_show_text_and_mermaid(capsys):
+    assert main(["machines", "show"]) == 0
+    text = capsys.readouterr().out
+    for name in list(SUPERVISOR.entries) + list(LEG.entries):
+        assert name in text
+    assert main(["machines", "show", "supervisor", "--format", "mermaid"]) == 0
+    mermaid = capsys.readouterr().out
+    assert mermaid.startswith("stateDiagram-v2")
+    sup = load_machine("supervisor")
+    assert mermaid == to_mermaid(sup) + "\n"
+    assert "state \"six\" as six {" in mermaid and "five_fallen --> five_standing_up : recover [attempts_left]" in mermaid
+    assert "s0 --> s0 : stay" in to_mermaid(load_machine("leg"))
+    assert "registry of the supervisor model" in to_text(sup)
