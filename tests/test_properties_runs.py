@@ -1,0 +1,134 @@
+"""Theorems 1-5 as properties of real runs (issue: replay and verification of logs).
+
+A hypothesis state machine drives the supervisor with random speed commands, leg failures and
+forced falls and checks the paper's invariants after every step; a second property runs random
+experiment schedules end to end and passes each log through ``fggrl check``.
+"""
+
+import hypothesis.strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
+
+from fggrl.backends.base import Outcome
+from fggrl.backends.sim import SimBackend
+from fggrl.cli import main
+from fggrl.episode import Setup
+from fggrl.model.state import INITIAL_STATE, decode, encode
+from fggrl.model.stepping import is_successor
+from fggrl.runtime.recorder import MemoryWriter, Recorder
+from fggrl.runtime.supervisor import Supervisor
+from fggrl.specs.experiment import Epoch
+
+SETUP = Setup.load()
+TABLES, L = SETUP.tables, SETUP.learning
+BOUND = SETUP.robot.theorem1_bound_cm
+
+
+class ShakyRobot(SimBackend):
+    """The simulated robot, plus falls forced from outside (a push, a slip)."""
+
+    push = False
+
+    def execute(self, iteration):
+        out = super().execute(iteration)
+        if self.push and not out.fell:
+            self.push, self.fallen = False, True
+            return Outcome(True, out.phase_margins, {"pushed": True})
+        return out
+
+
+class SupervisorRun(RuleBasedStateMachine):
+    @initialize(seed=st.integers(0, 2**31), speed=st.sampled_from([1, 2, 3, 4]))
+    def start(self, seed, speed):
+        self.robot = ShakyRobot(TABLES)
+        self.writer = MemoryWriter()
+        self.rec = Recorder(self.writer)
+        self.sup = Supervisor(SETUP, self.robot, seed, emit=self.rec)
+        self.sup.begin()
+        self.step, self.epochs, self.deficient, self.v_cmd = 0, 0, (), speed
+        self._epoch(speed)
+
+    def _epoch(self, speed, deficient=None):
+        self.epochs += 1
+        if deficient is not None:
+            self.deficient = deficient
+            self.robot.set_deficient(deficient)
+        self.sup.new_epoch(Epoch(f"X{self.epochs}", self.step + 1, 10_000, speed, self.deficient, False, None))
+
+    @rule(speed=st.sampled_from([1, 2, 3, 4]))
+    def command_speed(self, speed):
+        self.v_cmd = speed
+        self._epoch(speed)
+
+    @rule(leg=st.sampled_from([1, 6]))
+    def fail_rear_leg(self, leg):
+        self._epoch(self.v_cmd, (leg,))
+
+    @rule()
+    def push(self):
+        self.robot.push = True
+
+    @rule(n=st.integers(1, 25))
+    def walk(self, n):
+        for _ in range(n):
+            self.step += 1
+            self.rec.at(self.step)
+            r = self.sup.take_step(self.step)
+            self.check(r)
+
+    def check(self, r):
+        p, q = r.state, r.next
+        assert r.step == self.step
+        if r.legs == "six":
+            # Theorem 5 / section 3.2: a six-legged step never leaves the good states at its speed
+            assert TABLES.is_good(p, r.v_used) and TABLES.ssrn[q] and TABLES.is_good(q, r.v_used)
+            assert is_successor(p, q, r.v_used, TABLES.rule)
+            # section 4.3: v = 1 only while P is not good at the commanded speed
+            assert r.v_used == (r.v_commanded if TABLES.is_good(p, r.v_commanded) else 1)
+            # Theorem 1 on six legs
+            assert TABLES.margin[q] >= BOUND
+            if not self.deficient:
+                assert r.margin >= BOUND
+        else:
+            assert 1 <= r.attempts <= L.attempts and r.v_used == L.five_speed
+            if r.source == "reset":
+                assert decode(q) == INITIAL_STATE and r.falls == r.attempts == L.attempts
+            else:
+                assert r.falls == r.attempts - 1 and is_successor(p, q, r.v_used, TABLES.rule)
+        assert r.memorized_transitions == self.sup.table.n_transitions
+
+    @invariant()
+    def utilities_stay_in_range(self):
+        if hasattr(self, "sup"):
+            for d in self.sup.table.out.values():
+                assert all(L.min_transition <= u <= L.max_utility for u in d.values())
+
+    @invariant()
+    def robot_stands_where_the_supervisor_thinks(self):
+        if hasattr(self, "sup") and self.sup.records:
+            assert self.robot.state == decode(self.sup.records[-1].next) and not self.robot.fallen
+
+
+TestSupervisorRun = SupervisorRun.TestCase
+TestSupervisorRun.settings = settings(max_examples=25, stateful_step_count=20, deadline=None,
+                                      suppress_health_check=[HealthCheck.too_slow])
+
+
+schedules = st.lists(st.tuples(st.sampled_from([1, 2, 3, 4]), st.integers(3, 40)), min_size=1, max_size=4)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**31), schedule=schedules, fail=st.sampled_from([None, 1, 6]))
+def test_random_schedules_pass_fggrl_check(tmp_path_factory, seed, schedule, fail):
+    d = tmp_path_factory.mktemp("sched")
+    epochs = []
+    for i, (v, n) in enumerate(schedule):
+        epochs.append(f'[[epochs]]\nname = "S{i}"\nsteps = {n}\nspeed = {v}\n')
+    if fail:
+        epochs.append(f'[[epochs]]\nname = "F"\nsteps = 30\nspeed = 1\ndeficient_legs = [{fail}]\n'
+                      f'keep_speed_until_first_fall = true\n')
+    spec = d / "exp.toml"
+    spec.write_text('name = "random"\nrobot = "ea308.toml"\nlearning = "learning.toml"\n\n' + "\n".join(epochs))
+    out = d / "run.mcap"
+    assert main(["run", "--experiment", str(spec), "--seed", str(seed), "--out", str(out), "--no-plot"]) == 0
+    assert main(["check", str(out)]) == 0
