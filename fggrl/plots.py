@@ -32,9 +32,10 @@ def fig4(records: list[StepRecord], epochs, path: Path | str, title: str = "") -
         (f"(f) avg utilization, last {WINDOW}", rolling_mean(used), "-"),
         ("(g) speed (units/iteration)", [r.v_used for r in records], "steps-post"),
     ]
-    fig = Figure(figsize=(8, 13), layout="constrained")
+    fig = Figure(figsize=(8, 13))  # a fixed layout: the constrained one would double the time
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, sharex=True)
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.95, bottom=0.04, hspace=0.12)
     for ax, (label, ys, style) in zip(axes, panels):
         ys = [float("nan") if y is None else y for y in ys]
         if style == "steps-post":
