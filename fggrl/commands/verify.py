@@ -8,7 +8,9 @@ import json
 def add_parsers(sub) -> None:
     p = sub.add_parser("verify", help="check Theorems 1-5 and the claims of section 4.3 over all 46,656 states")
     p.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
-    p.add_argument("--hardware", help="also check that every support position is reachable by the legs")
+    p.add_argument("--hardware", help="hardware spec whose legs must reach every support position "
+                                      "(default: specs/ea308-hardware.toml with the default robot)")
+    p.add_argument("--no-hardware", action="store_true", help="skip the reachability check")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(func=run)
 
@@ -24,11 +26,11 @@ def run(args) -> int:
     if robot.pitch_cm <= robot.stroke_cm:
         problems.append(f"pitch {robot.pitch_cm:g} cm is not longer than stroke {robot.stroke_cm:g} cm: "
                         "Theorem 1 does not apply to this robot")
-    if args.hardware:
-        from fggrl.hardware.kinematics import check_reach
-        from fggrl.hardware.spec import load_hardware
+    hardware = args.hardware or (None if args.robot else "default")
+    if hardware and not args.no_hardware:
+        from fggrl.hardware import check_reach, load_hardware
 
-        unreachable = check_reach(robot, load_hardware(args.hardware))
+        unreachable = check_reach(robot, load_hardware(None if hardware == "default" else hardware))
         result.claims["every_support_position_reachable"] = not unreachable
         problems += unreachable
     if args.json:

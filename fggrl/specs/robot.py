@@ -26,8 +26,6 @@ ROBOT_SCHEMA = {
     "nominal_margin_cm": Field(float),
     "landing_rule": Field(str, required=False, default="touchdown-then-retract", choices=LANDING_RULES),
     "legs": Field(ListOf(LEG_SCHEMA, min_len=6, max_len=6)),
-    # optional table for the serial robot's hardware (kinematics, servos); validated by fggrl.hardware
-    "hardware": Field(dict, required=False, default=None),
 }
 
 
