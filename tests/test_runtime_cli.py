@@ -139,3 +139,9 @@ def test_interrupt_or_fault_leaves_a_complete_log(tmp_path, capsys, monkeypatch,
 def test_serial_backend_needs_a_port(tmp_path, capsys):
     code, _ = _run(tmp_path, "serial", "--backend", "serial")
     assert code == 2 and "--port" in _one_line(capsys)
+
+
+def test_progress_on_request(tmp_path, capsys):
+    code, _ = _run(tmp_path, "progress", "--steps", "30", "--progress")
+    err = capsys.readouterr().err
+    assert code == 0 and "\rstep 25/30" in err and err.endswith("\rstep 30/30\n")

@@ -83,17 +83,23 @@ def _command(args, setup, steps: int) -> str:
             f"--seed {args.seed} --steps {steps} --backend {args.backend}")
 
 
-def _progress(enabled: bool):
-    if not enabled:
-        return None
-    every = 25
+class _Progress:
+    """``step k/n`` on stderr, rewritten in place every few steps."""
 
-    def show(step: int, total: int) -> None:
-        if step % every == 0 or step == total:
-            end = "\n" if step == total else ""
-            print(f"\rstep {step}/{total}", end=end, file=sys.stderr, flush=True)
+    EVERY = 25
 
-    return show
+    def __init__(self):
+        self.shown = False
+
+    def __call__(self, step: int, total: int) -> None:
+        if step % self.EVERY == 0 or step == total:
+            print(f"\rstep {step}/{total}", end="", file=sys.stderr, flush=True)
+            self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            print(file=sys.stderr)
+            self.shown = False
 
 
 def run(args) -> int:
@@ -115,9 +121,10 @@ def run(args) -> int:
     with open_log(out, setup, machines, seed=args.seed, command=command, backend=args.backend) as writer:
         recorder.writer = writer
         run_event(recorder, "start", f"{command} (wall clock {time.strftime('%Y-%m-%dT%H:%M:%S%z')})")
+        progress = _Progress() if args.progress or sys.stderr.isatty() else None
         try:
             records = run_episode(setup, args.seed, backend=backend, recorder=recorder, steps=steps,
-                                  machines=machines, progress=_progress(args.progress or sys.stderr.isatty()))
+                                  machines=machines, progress=progress)
         except KeyboardInterrupt:
             run_event(recorder, "interrupted", f"Ctrl-C at step {recorder.step}")
             raise RunStopped(f"interrupted at step {recorder.step}; the log {out} holds the run so far", 130) from None
@@ -128,6 +135,8 @@ def run(args) -> int:
                 from None
         finally:
             backend.close()
+            if progress is not None:
+                progress.close()
         wall = time.perf_counter() - t0
         run_event(recorder, "end", f"{len(records)} steps in {wall:.3f} s wall")
         events = recorder.count
