@@ -127,21 +127,29 @@ class UtilityTable:
     def _distribute(self, reward: float) -> None:
         """Eq. (3) over the last transitions, oldest first; a removed one is skipped, not re-created."""
         hist, out, sink = self.history, self.out, self.sink
-        weights = self._weights[len(self._weights) - len(hist):]
+        weights = self._weights
+        if len(hist) < len(weights):
+            weights = weights[len(weights) - len(hist):]
         lo, hi = self.L.min_utility, self.L.max_utility
         scale = "1-u" if reward >= 0 else self._neg_scale
+        one_minus, by_u = scale == "1-u", scale == "u"
         for (p, q), w in zip(hist, weights):
             d = out.get(p)
-            if d is None or q not in d:
+            if d is None:
                 continue
-            u = d[q]
-            if scale == "1-u":
+            u = d.get(q)
+            if u is None:
+                continue
+            if one_minus:
                 new = u + w * reward * (1.0 - u)
-            elif scale == "u":
+            elif by_u:
                 new = u + w * reward * u
             else:
                 new = u + w * reward
-            new = lo if new < lo else hi if new > hi else new
+            if new < lo:
+                new = lo
+            elif new > hi:
+                new = hi
             d[q] = new
             if sink:
                 sink("reward", src=p, dst=q, before=u, after=new, reward=reward, weight=w)
@@ -149,19 +157,28 @@ class UtilityTable:
     def _eliminate(self) -> None:
         """Utility elimination (< 0.02), then memorized state elimination (sum < 0.1)."""
         lo_t, lo_s, sink = self.L.min_transition, self.L.min_state_sum, self.sink
-        dead_states = []
-        for p, d in self.out.items():
-            if d and min(d.values()) < lo_t:
-                for q in [q for q, u in d.items() if u < lo_t]:
-                    u = d.pop(q)
-                    if sink:
-                        sink("remove-transition", src=p, dst=q, before=u, reason="below-min-transition")
-            if not d or (p != INITIAL and sum(d.values()) < lo_s):
+        out = self.out
+        dead_states = None
+        for p, d in out.items():
+            if d:
+                if min(d.values()) < lo_t:
+                    for q in [q for q, u in d.items() if u < lo_t]:
+                        u = d.pop(q)
+                        if sink:
+                            sink("remove-transition", src=p, dst=q, before=u, reason="below-min-transition")
+                    if d and (p == INITIAL or sum(d.values()) >= lo_s):
+                        continue
+                elif p == INITIAL or sum(d.values()) >= lo_s:
+                    continue
+            if dead_states is None:
+                dead_states = [p]
+            else:
                 dead_states.append(p)
-        for p in dead_states:
-            d = self.out.pop(p)
-            if sink and d:
-                sink("remove-state", src=p, before=sum(d.values()), dst=None)
+        if dead_states is not None:
+            for p in dead_states:
+                d = out.pop(p)
+                if sink and d:
+                    sink("remove-state", src=p, before=sum(d.values()), dst=None)
 
     def end_of_iteration(self, taken: tuple[int, int] | None, reward: float, reset: bool = False) -> None:
         """One iteration's update in the order of DESIGN section 4.
