@@ -1,0 +1,96 @@
+"""The figures a researcher would otherwise draw by hand from a Monte Carlo run or a sweep.
+
+- success rate per epoch with 95% Wilson bars, the paper's rate beside it (section 6);
+- the distribution of the step at which a five-legged cycle is established (fggrl.batch.summary);
+- a sweep: success per point and epoch, with bars, against the paper.
+matplotlib is imported lazily with the Agg backend, so nothing here needs a display.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _bars(ax, names, rates, cis, paper, label):
+    import numpy as np
+
+    x = np.arange(len(names))
+    lo = [max(0.0, r - c[0]) for r, c in zip(rates, cis)]
+    hi = [max(0.0, c[1] - r) for r, c in zip(rates, cis)]
+    ax.bar(x - 0.2, rates, 0.4, yerr=[lo, hi], capsize=4, label=label, color="tab:blue")
+    if paper:
+        ax.bar(x + 0.2, [paper.get(n, float("nan")) for n in names], 0.4, label="paper (section 6)",
+               color="tab:gray")
+    ax.set_xticks(x, names)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.legend(loc="lower left")
+
+
+def success_plot(mc, path: str | Path) -> Path:
+    """Success rate per epoch (and all) with 95% Wilson intervals, beside the paper's rates."""
+    plt = _pyplot()
+    counts, ci = mc.counts(), mc.intervals()
+    names = mc.names
+    fig, ax = plt.subplots(figsize=(6, 4))
+    _bars(ax, names, [counts[k] / mc.episodes for k in names], [ci[k] for k in names], mc.paper_rates(),
+          f"{mc.episodes} episodes, seed {mc.seed}")
+    ax.set_title(f"{mc.setup.experiment.name}: success per epoch (95% Wilson)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)
+
+
+def cycle_step_plot(mc, path: str | Path) -> Path:
+    """Histogram of the step (within the five-legged epoch) at which a cycle is established."""
+    plt = _pyplot()
+    five = [e for e in mc.setup.experiment.criteria if e.success.kind != "margin-above"]
+    fig, axes = plt.subplots(1, max(1, len(five)), figsize=(6 * max(1, len(five)), 4), squeeze=False)
+    for ax, e in zip(axes[0], five):
+        cyc = [s.five[e.name].cycle_step for s in mc.summaries if s.five[e.name].cycle_step is not None]
+        run = [s.five[e.name].clean_run_step for s in mc.summaries if s.five[e.name].clean_run_step is not None]
+        bins = range(1, e.steps + 2, max(1, e.steps // 25))
+        ax.hist(run, bins=bins, histtype="step", color="tab:gray",
+                label=f"first of 10 clean steps ({len(run)} episodes)")
+        ax.hist(cyc, bins=bins, alpha=0.7, color="tab:blue", label=f"cycle to the end ({len(cyc)} episodes)")
+        ax.set_xlabel(f"step of epoch {e.name} (1 = step {e.first_step})")
+        ax.set_ylabel("episodes")
+        ax.set_title(f"epoch {e.name}: five-legged cycle established ({mc.episodes} episodes)")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)
+
+
+def sweep_plot(rows: list[dict], names: list[str], paper: dict, path: str | Path) -> Path:
+    """One row per sweep point: success rate per epoch with 95% bars; the paper as vertical lines."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(names), figsize=(3.2 * len(names), 0.32 * len(rows) + 1.5),
+                             sharey=True, squeeze=False)
+    y = list(range(len(rows)))[::-1]
+    for ax, k in zip(axes[0], names):
+        rates = [r[f"{k}_rate"] for r in rows]
+        err = [[max(0.0, r[f"{k}_rate"] - r[f"{k}_lo"]) for r in rows],
+               [max(0.0, r[f"{k}_hi"] - r[f"{k}_rate"]) for r in rows]]
+        ax.errorbar(rates, y, xerr=err, fmt="o", ms=3, capsize=2)
+        if k in paper:
+            ax.axvline(paper[k], color="tab:red", lw=1, label="paper")
+            ax.legend(loc="lower right", fontsize=7)
+        ax.set_xlim(0, 1)
+        ax.set_title(k)
+    axes[0][0].set_yticks(y, [r["point"] for r in rows], fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)

@@ -1,0 +1,108 @@
+"""What a Monte Carlo run keeps of one episode: success per epoch (section 6) and why it failed.
+
+Judging is ``fggrl.episode.judge`` (the one place of the success rule); this adds the figures a
+researcher needs to understand failures: the mean margin of the last steps of an epoch judged by
+its margin (A, C), and for a five-legged epoch (E) its falls, resets and when a five-legged
+cycle was established.
+
+When is a five-legged cycle established? At the first step of the epoch from which, until the
+end of the epoch, (i) every step is a stable five-legged step at its first attempt and (ii) the
+states repeat one cycle of k states, seen at least twice (so P(t + k) = P(t) throughout). A
+stable walk that never settles into a cycle has no cycle step. ``clean_run_step`` is the looser
+alternative: the first step of the first ten consecutive first-attempt five-legged steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from fggrl.episode import Setup, StepRecord, epoch_records, judge
+from fggrl.specs.experiment import Epoch
+
+CLEAN_RUN = 10  # consecutive first-attempt five-legged steps for ``clean_run_step``
+
+
+@dataclass(frozen=True)
+class FiveLegged:
+    """Epoch E of one episode (section 5): how the robot fared on five legs."""
+
+    falls: int  # failed attempts in the epoch (the first fall included)
+    resets: int  # Step 6: three failed attempts, back to [1 1 1 1 1 1]
+    tail_falls: int  # falls within the judged last steps
+    tail_resets: int
+    tail_six_legged: int  # judged steps still walked on six legs (the robot had not fallen yet)
+    cycle_step: int | None  # step within the epoch (1-based) at which the cycle is established
+    cycle: tuple[int, ...] | None  # the cycle's states, rotated to start at its smallest code
+    clean_run_step: int | None
+
+
+@dataclass(frozen=True)
+class EpisodeSummary:
+    episode: int
+    success: dict[str, bool]  # epochs with a criterion, and "all"
+    tail_margin: dict[str, float | None] = field(default_factory=dict)  # margin epochs: mean of the judged steps
+    five: dict[str, FiveLegged] = field(default_factory=dict)  # five-legged epochs
+
+
+def _clean(r: StepRecord) -> bool:
+    return r.legs == "five" and r.attempts == 1 and r.source != "reset"
+
+
+def cycle_start(records: list[StepRecord]) -> tuple[int, tuple[int, ...]] | None:
+    """Index into ``records`` where a repeated cycle of states starts and lasts to the end, and the cycle."""
+    c = len(records)
+    while c > 0 and _clean(records[c - 1]):
+        c -= 1
+    if c == len(records):
+        return None
+    states = [r.state for r in records[c:]] + [records[-1].next]
+    n = len(states)
+    best = None
+    for k in range(1, n // 2 + 1):
+        t = n - k - 1
+        while t >= 0 and states[t] == states[t + k]:
+            t -= 1
+        s = t + 1
+        if n - s >= 2 * k and (best is None or s < best[0]):
+            best = (s, k)
+    if best is None:
+        return None
+    s, k = best
+    cyc = states[s:s + k]
+    i = cyc.index(min(cyc))
+    return c + s, tuple(cyc[i:] + cyc[:i])
+
+
+def clean_run_start(records: list[StepRecord], length: int = CLEAN_RUN) -> int | None:
+    run = 0
+    for i, r in enumerate(records):
+        run = run + 1 if _clean(r) else 0
+        if run == length:
+            return i - length + 1
+    return None
+
+
+def five_legged(records: list[StepRecord], epoch: Epoch) -> FiveLegged:
+    recs = epoch_records(records, epoch)
+    tail = recs[-epoch.success.last_steps:] if epoch.success else []
+    found = cycle_start(recs)
+    run = clean_run_start(recs)
+    step = lambda i: recs[i].step - epoch.first_step + 1  # noqa: E731
+    return FiveLegged(
+        falls=sum(r.falls for r in recs), resets=sum(r.source == "reset" for r in recs),
+        tail_falls=sum(r.falls for r in tail), tail_resets=sum(r.source == "reset" for r in tail),
+        tail_six_legged=sum(r.legs == "six" for r in tail),
+        cycle_step=step(found[0]) if found else None, cycle=found[1] if found else None,
+        clean_run_step=step(run) if run is not None else None)
+
+
+def summarize(records: list[StepRecord], setup: Setup, episode: int) -> EpisodeSummary:
+    tail_margin, five = {}, {}
+    for e in setup.experiment.criteria:
+        if e.success.kind == "margin-above":
+            margins = [r.margin for r in epoch_records(records, e)[-e.success.last_steps:]]
+            ok = margins and all(m is not None for m in margins)
+            tail_margin[e.name] = sum(margins) / len(margins) if ok else None
+        else:
+            five[e.name] = five_legged(records, e)
+    return EpisodeSummary(episode, judge(records, setup), tail_margin, five)

@@ -1,0 +1,76 @@
+"""``fggrl montecarlo``: many episodes of an experiment in parallel, against the paper's section 6."""
+
+from __future__ import annotations
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("montecarlo", help="run N episodes (Table 1 by default) and compare success with section 6")
+    p.add_argument("--episodes", type=int, default=1000, help="number of episodes (default 1000, as the paper)")
+    p.add_argument("--seed", type=int, default=0, help="run seed; episode i uses SeedSequence(seed).spawn(N)[i]")
+    p.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: every CPU)")
+    p.add_argument("--experiment", help="experiment spec (default: specs/experiments/paper-table1.toml)")
+    p.add_argument("--robot", help="robot spec (default: the experiment's)")
+    p.add_argument("--learning", help="learning spec (default: the experiment's)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a spec value by dotted key, e.g. learning.readings.p_u=max (repeatable)")
+    p.add_argument("--executor", choices=("local", "dask"), default="local")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (with --executor dask)")
+    p.add_argument("--plots", metavar="DIR", help="also write success.png and cycle-steps.png into DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
+    p.set_defaults(func=run)
+
+
+def parse_sets(items: list[str]) -> dict:
+    """``KEY=VALUE`` pairs; VALUE is read as TOML (``max`` and ``"max"`` both give a string)."""
+    import tomllib
+
+    from fggrl.errors import UsageError
+
+    out = {}
+    for item in items:
+        key, eq, text = item.partition("=")
+        if not eq or not key.strip():
+            raise UsageError(f"--set expects KEY=VALUE, got {item!r}")
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def load_setup(args):
+    from fggrl.batch.overrides import SpecBase, UnknownKey
+    from fggrl.errors import UsageError
+
+    try:
+        return SpecBase(args.experiment, args.robot, args.learning).setup(parse_sets(args.set))
+    except UnknownKey as exc:
+        raise UsageError(f"--set: {exc}") from None
+
+
+def default_jobs() -> int:
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def run(args) -> int:
+    import json
+
+    from fggrl.batch.montecarlo import format_report, run_montecarlo
+
+    setup = load_setup(args)
+    jobs = args.jobs if args.jobs is not None else default_jobs()
+    mc = run_montecarlo(setup, args.episodes, args.seed, jobs, args.executor, args.scheduler)
+    if args.plots:
+        from pathlib import Path
+
+        from fggrl.batch import plots
+
+        out = Path(args.plots)
+        out.mkdir(parents=True, exist_ok=True)
+        plots.success_plot(mc, out / "success.png")
+        plots.cycle_step_plot(mc, out / "cycle-steps.png")
+    print(json.dumps(mc.to_json(), indent=2) if args.json else format_report(mc))
+    return 0

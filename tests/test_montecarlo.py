@@ -1,0 +1,83 @@
+"""fggrl montecarlo: seeds that do not depend on the number of processes or the executor, the
+public JSON shape, and one-line errors (section 6's 1000-episode experiment, in small)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import pytest
+
+from fggrl.batch import runner
+from fggrl.batch.montecarlo import run_montecarlo
+from fggrl.cli import main
+from fggrl.episode import Setup
+from fggrl.errors import UsageError
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return Setup.load()
+
+
+@pytest.fixture(scope="module")
+def local_run(setup):
+    return run_montecarlo(setup, 24, 11, jobs=1, progress=False)
+
+
+def test_results_do_not_depend_on_the_number_of_processes(setup, local_run):
+    two = run_montecarlo(setup, 24, 11, jobs=2, progress=False)
+    assert two.summaries == local_run.summaries
+    assert [s.episode for s in two.summaries] == list(range(24))
+
+
+def test_an_episode_depends_only_on_its_own_seed(setup, local_run):
+    # whatever the chunking and the order the chunks run in, episode i is the same; and a shorter
+    # run is a prefix of a longer one (SeedSequence.spawn keys children by index)
+    tasks = runner.tasks_for(1, 24, 11, jobs=7)
+    p = runner.payload(setup)
+    again = [s for t in reversed(tasks) for s in runner.run_chunk(runner.payload_key(p), p, t.start, t.seeds)]
+    assert sorted(again, key=lambda s: s.episode) == local_run.summaries
+    assert run_montecarlo(setup, 8, 11, progress=False).summaries == local_run.summaries[:8]
+
+
+def test_dask_gives_the_same_results_as_the_local_run(setup, local_run):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        mc = run_montecarlo(setup, 24, 11, jobs=2, executor="dask", scheduler=cluster.scheduler_address,
+                            progress=False)
+    assert mc.summaries == local_run.summaries
+
+
+def test_dask_errors_are_one_line(setup, monkeypatch):
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT", "1s")
+    with pytest.raises(UsageError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9") as exc:
+        run_montecarlo(setup, 2, 0, executor="dask", scheduler="tcp://127.0.0.1:9", progress=False)
+    assert "\n" not in str(exc.value)
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if the cluster extra were not installed
+    with pytest.raises(UsageError, match=r"pip install 'fggrl\[cluster\]'"):
+        run_montecarlo(setup, 2, 0, executor="dask", scheduler="tcp://127.0.0.1:9", progress=False)
+
+
+def test_json_has_the_public_shape(capsys):
+    assert main(["montecarlo", "--episodes", "50", "--seed", "3", "--jobs", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 50 and out["seed"] == 3
+    assert set(out["success"]) == {"A", "C", "E", "all"}
+    assert all(isinstance(n, int) and 0 <= n <= 50 for n in out["success"].values())
+    assert out["success"]["all"] <= min(out["success"][k] for k in "ACE")
+    assert out["paper"] == {"episodes": 1000, "success": {"A": 891, "C": 996, "E": 685, "all": 604}}
+    assert out["seconds"] > 0
+    for k, (lo, hi) in out["ci95"].items():
+        assert lo <= out["rate"][k] <= hi
+    assert out["failures"]["E"]["falls_per_episode"] > 0  # leg 6 fails in epoch E: the robot falls
+
+
+def test_report_and_overrides_on_the_command_line(capsys):
+    assert main(["montecarlo", "--episodes", "4", "--jobs", "1", "--set", "learning.readings.p_u=max"]) == 0
+    out = capsys.readouterr().out
+    assert "paper" in out and "891/1000" in out
+    assert main(["montecarlo", "--episodes", "4", "--set", "learning.readings.nope=1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("fggrl montecarlo:") and "learning.readings.nope" in err and "\n" not in err
