@@ -1,0 +1,91 @@
+"""fggrl sweep: the sweep file is checked (file and key named in one line), the shipped sweep
+covers every reading of DESIGN section 4, and a small sweep runs end to end."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from fggrl.batch.sweep import load_sweep
+from fggrl.cli import main
+from fggrl.errors import SpecError
+from fggrl.specs.learning import READING_FLAGS, READINGS
+from fggrl.specs.paths import SPECS_DIR
+from fggrl.specs.schema import read_toml
+
+SHIPPED = SPECS_DIR / "sweeps" / "paper-readings.toml"
+
+
+def write(tmp_path, text):
+    p = tmp_path / "s.toml"
+    p.write_text('name = "t"\n' + text)
+    return p
+
+
+@pytest.mark.parametrize("text, key, problem", [
+    ('episodes = "many"\n', "episodes", "expected an integer"),
+    ('[[vary]]\nkey = "learning.readings.p_u"\nvalues = ["max"]\ncolour = 1\n', "vary[0].colour", "unknown key"),
+    ('[[vary]]\nkey = "learning.readings.nope"\nvalues = [1]\n', "vary[0].key", "learning.readings.nope"),
+    ('[[vary]]\nkey = "learning.utilities"\nvalues = [1]\n', "vary[0].key", "is a table"),
+    ('[[vary]]\nkey = "experiment.epochs.Z.speed"\nvalues = [1]\n', "vary[0].key", "no entry 'Z'"),
+    ('[[vary]]\nkey = "learning.readings.p_u"\nvalues = ["max", "median"]\n', "vary[0].values[1]",
+     "expected one of"),
+    ('[[vary]]\nkey = "experiment.epochs.A.speed"\nvalues = [7]\n', "vary[0].values[0]", "<= 4"),
+    ('[[grid]]\nkeys = { "learning.readings.draw" = "greedy" }\n', "grid[0].keys.learning.readings.draw",
+     "non-empty list"),
+    ('[[points]]\nname = "defaults"\nset = {}\n', "points[0].set", "already defined"),
+    ('baseline = false\n', "", "no points"),
+])
+def test_sweep_file_errors_name_the_file_and_the_key(tmp_path, text, key, problem):
+    path = write(tmp_path, text)
+    with pytest.raises(SpecError) as exc:
+        load_sweep(path)
+    assert exc.value.file == str(path) and exc.value.key == key
+    assert problem in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_the_command_line_prints_one_line_for_a_bad_sweep(tmp_path, capsys):
+    path = write(tmp_path, '[[vary]]\nkey = "robot.legs.9.x_cm"\nvalues = [1.0]\n')
+    assert main(["sweep", str(path), "--episodes", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and str(path) in err and "robot.legs" in err
+
+
+def test_the_shipped_sweep_varies_every_reading_from_its_default():
+    sweep = load_sweep(SHIPPED)
+    seen = {}
+    for point in sweep.points:
+        for key, value in point.overrides.items():
+            seen.setdefault(key, set()).add(repr(value))
+    raw = read_toml(SPECS_DIR / "learning.toml")["readings"]
+    for name, choices in READINGS.items():
+        others = {repr(c) for c in choices if c != raw[name]}
+        assert others <= seen.get(f"learning.readings.{name}", set()), name
+    for name in READING_FLAGS:
+        assert repr(not raw[name]) in seen[f"learning.readings.{name}"], name
+    assert "robot.landing_rule" in seen and "experiment.epochs.E.deficient_legs" in seen
+    assert "learning.selection.memorized_state_probability" in seen
+    assert sweep.points[0].name == "defaults" and sweep.points[0].overrides == {}
+
+
+def test_a_small_sweep_writes_its_table_csv_and_plot(tmp_path, capsys):
+    path = write(tmp_path, '[[vary]]\nkey = "learning.readings.p_u"\nvalues = ["max"]\n'
+                           '[[grid]]\nkeys = { "learning.utilities.evaporation" = [0.8, 0.95] }\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--episodes", "3", "--jobs", "1", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "defaults" in text and "readings.p_u=max" in text and "closest to the paper" in text
+    with open(out / "sweep.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["point"] for r in rows] == ["defaults", "readings.p_u=max", "utilities.evaporation=0.8",
+                                          "utilities.evaporation=0.95"]
+    assert all(int(r["episodes"]) == 3 and 0 <= int(r["all_n"]) <= 3 for r in rows)
+    assert (out / "sweep.png").stat().st_size > 1000
+
+
+def test_unknown_keys_in_grids_and_points_are_named_where_they_are(tmp_path):
+    path = write(tmp_path, '[[points]]\nname = "x"\nset = { "learning.readings.p_u" = "max", "robot.wheels" = 4 }\n')
+    with pytest.raises(SpecError) as exc:
+        load_sweep(path)
+    assert exc.value.key == "points[0].set.robot.wheels" and "no such key robot.wheels" in str(exc.value)
