@@ -24,24 +24,21 @@ def fig4(records: list[StepRecord], epochs, path: Path | str, title: str = "") -
     steps = [r.step for r in records]
     used = [1.0 if r.source in MEMORIZED else 0.0 for r in records]
     panels = [
-        ("(a) reward", [r.reward for r in records], "-"),
-        (f"(b) avg reward, last {WINDOW}", rolling_mean([r.reward for r in records]), "-"),
-        ("(c) margin (cm)", [r.margin for r in records], "-"),
-        (f"(d) avg margin, last {WINDOW} (cm)", rolling_mean([r.margin for r in records]), "-"),
-        ("(e) memorized states", [r.memorized_states for r in records], "-"),
-        (f"(f) avg utilization, last {WINDOW}", rolling_mean(used), "-"),
-        ("(g) speed (units/iteration)", [r.v_used for r in records], "steps-post"),
+        ("(a) reward", [r.reward for r in records]),
+        (f"(b) avg reward, last {WINDOW}", rolling_mean([r.reward for r in records])),
+        ("(c) margin (cm)", [r.margin for r in records]),
+        (f"(d) avg margin, last {WINDOW} (cm)", rolling_mean([r.margin for r in records])),
+        ("(e) memorized states", [r.memorized_states for r in records]),
+        (f"(f) avg utilization, last {WINDOW}", rolling_mean(used)),
+        ("(g) speed (units/iteration)", [r.v_used for r in records]),
     ]
     fig = Figure(figsize=(8, 13))  # a fixed layout: the constrained one would double the time
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, sharex=True)
     fig.subplots_adjust(left=0.1, right=0.98, top=0.95, bottom=0.04, hspace=0.12)
-    for ax, (label, ys, style) in zip(axes, panels):
-        ys = [float("nan") if y is None else y for y in ys]
-        if style == "steps-post":
-            ax.step(steps, ys, where="post", linewidth=0.8)
-        else:
-            ax.plot(steps, ys, linewidth=0.8)
+    for ax, (label, ys) in zip(axes, panels):
+        ax.plot(steps, [float("nan") if y is None else y for y in ys], linewidth=0.8,
+                drawstyle="steps-post" if ax is axes[-1] else "default")
         ax.set_ylabel(label, fontsize=8)
         ax.tick_params(labelsize=7)
         for e in epochs:

@@ -1,7 +1,6 @@
 """The machine definitions: loading, the fixed registry, load-time errors, rendering (DESIGN section 5)."""
 
 import itertools
-import textwrap
 
 import pytest
 
@@ -82,12 +81,7 @@ BROKEN = {
                        ".after[0]", "unknown action 'print'"),
     "unknown-key": (SUPERVISOR_TEXT.replace('name = "idle"\n', 'name = "idle"\non_entry = ["give_up"]\n'),
                     "states[0].on_entry", "unknown key"),
-    "unreachable": (SUPERVISOR_TEXT.replace('[[transitions]]\ntrigger = "resume"', '[[transitions]]\ntrigger = "resume"\n'
-                                            'conditions = ["stable"]\n') + textwrap.dedent('''
-                        [[states]]
-                        name = "nowhere"
-                        doc = "no transition leads here"
-                        '''),
+    "unreachable": (SUPERVISOR_TEXT + '\n[[states]]\nname = "nowhere"\ndoc = "no transition leads here"\n',
                     "states[", "state 'nowhere' is unreachable from the initial state 'idle'"),
     "no-source": (LEG_TEXT.replace('trigger = "stay"\nsource = 0', 'trigger = "stay"\nsource = []'),
                   ".source", "trigger 'stay' has no source state"),

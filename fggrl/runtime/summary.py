@@ -19,7 +19,7 @@ class EpochSummary:
     success: bool | None  # None when the epoch has no success criterion
     memorized_states: int
     falls: int
-    attempts: int  # attempts beyond the first, as the paper counts them ("23 attempts")
+    retries: int  # attempts after a fall, as the paper counts them ("the number of these attempts ... is 23")
     cycle: list[tuple[int, float | None]] | None  # the learned gait at the end of a five-legged epoch
 
 
@@ -77,14 +77,14 @@ def format_cycle(cycle, deficient) -> str:
 
 def format_summary(summaries: list[EpochSummary]) -> str:
     lines = [f"{'epoch':<6}{'steps':>10}{'v':>3}  {'margin (last ' + str(WINDOW) + ')':>18}  {'success':<8}"
-             f"{'memorized':>10}{'falls':>7}{'attempts':>9}"]
+             f"{'memorized':>10}{'falls':>7}{'retries':>9}"]
     for s in summaries:
         e = s.epoch
         verdict = "-" if s.success is None else ("yes" if s.success else "no")
         margin = "-" if s.mean_margin is None else f"{s.mean_margin:.2f} cm"
         span = f"{e.first_step}-{e.first_step + s.steps - 1}"
         lines.append(f"{e.name:<6}{span:>10}{e.speed:>3}  {margin:>18}  {verdict:<8}{s.memorized_states:>10}"
-                     f"{s.falls:>7}{s.attempts:>9}")
+                     f"{s.falls:>7}{s.retries:>9}")
     for s in summaries:
         if s.epoch.deficient_legs:
             gait = format_cycle(s.cycle, s.epoch.deficient_legs) if s.cycle else "none (no cycle at the end)"
