@@ -97,6 +97,8 @@ BROKEN = {
         "states[", "dead end"),
     "clash": (SUPERVISOR_TEXT.replace('trigger = "resume"', 'trigger = "execute"'),
               ".trigger", "clashes"),
+    "duplicate-state": (LEG_TEXT.replace('name = 5\n', 'name = 4\n'), "states[5].name", "state '4' is defined twice"),
+    "reserved-trigger": (LEG_TEXT.replace('trigger = "stay"', 'trigger = "state"'), ".trigger", "clashes"),
     "unknown-model": (LEG_TEXT.replace('model = "leg"', 'model = "tripod"'), "machine.model", "unknown model 'tripod'"),
 }
 

@@ -25,6 +25,7 @@ ANY = "*"
 _NAME = (str, int)
 _NAMES = (str, int, list)
 _CALLBACKS = Field(ListOf(str), required=False, default=[])
+RESERVED = ("trigger", "state")  # what transitions itself adds to a model
 
 STATE_SCHEMA: dict = {
     "name": Field(_NAME),
@@ -177,7 +178,7 @@ class _Checker:
 
     def spec(self) -> MachineSpec:
         m = self.data["machine"]
-        states = tuple(self._state(s, f"states[{i}]", "") for i, s in enumerate(self.data["states"]))
+        states = self._unique(tuple(self._state(s, f"states[{i}]", "") for i, s in enumerate(self.data["states"])))
         self._callbacks(m, ("before_state_change",), ACTION, "machine")
         spec = MachineSpec(m["name"], m["model"], m["doc"], "", tuple(m["external"]), (),
                            tuple(m["before_state_change"]), states, (), self.path, self.text, self.registry)
@@ -198,13 +199,17 @@ class _Checker:
             self.fail(f"{key}.name", f"a state name must be non-empty, without {SEPARATOR!r}, not {ANY!r}")
         name = f"{parent}{SEPARATOR}{short}" if parent else short
         self._callbacks(s, ("on_enter", "on_exit"), ACTION, key)
-        children = tuple(self._state(c, f"{key}.children[{i}]", name) for i, c in enumerate(s["children"]))
-        seen = set()
-        for c in children:
-            if c.short in seen:
-                self.fail(c.key + ".name", f"state {c.name!r} is defined twice")
-            seen.add(c.short)
+        children = self._unique(tuple(self._state(c, f"{key}.children[{i}]", name)
+                                      for i, c in enumerate(s["children"])))
         return StateSpec(name, s["doc"], tuple(s["on_enter"]), tuple(s["on_exit"]), children, key)
+
+    def _unique(self, states: tuple[StateSpec, ...]) -> tuple[StateSpec, ...]:
+        seen = set()
+        for s in states:
+            if s.short in seen:
+                self.fail(s.key + ".name", f"state {s.name!r} is defined twice")
+            seen.add(s.short)
+        return states
 
     def _callbacks(self, entry: dict, fields, kind: str, key: str) -> None:
         for f in fields:
@@ -234,7 +239,7 @@ class _Checker:
         if not trigger.isidentifier():
             self.fail(f"{key}.trigger", f"a trigger must be an identifier, got {trigger!r}")
         model = self.registry.model_class
-        if trigger in self.registry.entries or (model is not None and hasattr(model, trigger)):
+        if trigger in RESERVED or trigger in self.registry.entries or (model is not None and hasattr(model, trigger)):
             self.fail(f"{key}.trigger", f"trigger {trigger!r} clashes with a name of the {self.registry.model} model")
         sources = self._names(t["source"], f"{key}.source")
         if not sources:
