@@ -183,8 +183,7 @@ def test_learned_cycle_prints_like_the_paper(tables):
     codes = [encode(s) for s in gait] * 3
     recs = [StepRecord(0, i + 1, "E", "five", codes[i - 1] if i else INITIAL, c, 1, 1, "memorized-transition",
                        margins[c], 1.0, 1, 0, 6, 5) for i, c in enumerate(codes)]
-    cycle = learned_cycle(recs)
-    assert [c for c, _ in cycle] == codes[:5]
-    assert format_cycle(cycle, (6,)) == ("[4 3 0 4 0 X] 2 cm -> [5 4 0 5 2 X] 5.5 cm -> [0 5 3 0 3 X] 2 cm -> "
-                                         "[2 0 4 2 4 X] 8.5 cm -> [3 2 5 3 5 X] 10.5 cm -> [4 3 0 4 0 X] 2 cm")
-    assert learned_cycle(recs[:4]) is None
+    cycle = learned_cycle(recs, margins)
+    assert format_cycle(cycle, (6,)) == ("[0 5 3 0 3 X] 2 cm -> [2 0 4 2 4 X] 8.5 cm -> [3 2 5 3 5 X] 10.5 cm -> "
+                                         "[4 3 0 4 0 X] 2 cm -> [5 4 0 5 2 X] 5.5 cm -> [0 5 3 0 3 X] 2 cm")
+    assert learned_cycle(recs[:6], margins) is None  # seen once only

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from fggrl.batch.summary import cycle_start
 from fggrl.episode import Setup, StepRecord, epoch_records, epoch_succeeded
 from fggrl.model.state import fmt
 from fggrl.specs.experiment import Epoch
@@ -32,22 +33,14 @@ def rolling_mean(values, window: int = WINDOW) -> list[float | None]:
     return out
 
 
-def learned_cycle(records: list[StepRecord]) -> list[tuple[int, float | None]] | None:
-    """The cycle of states the last records walk round: [(state, margin), ...] from the first state.
+def learned_cycle(records: list[StepRecord], margins) -> list[tuple[int, float | None]] | None:
+    """The cycle of states the records end in, [(state, margin), ...], or None.
 
-    The cycle closes at the most recent earlier visit of the last state; None when there is none or
-    a reset breaks it.
+    The cycle is fggrl.batch.summary's (the one definition): clean five-legged steps to the end of the
+    records, repeating one cycle at least twice; ``margins`` are the margins with the deficient legs removed.
     """
-    if not records:
-        return None
-    last = records[-1].next
-    for j in range(len(records) - 2, -1, -1):
-        if records[j].next == last:
-            loop = records[j + 1:]
-            if any(r.source == "reset" for r in loop):
-                return None
-            return [(r.next, r.margin) for r in loop]
-    return None
+    found = cycle_start(records)
+    return None if found is None else [(s, margins[s]) for s in found[1]]
 
 
 def summarize(records: list[StepRecord], setup: Setup) -> list[EpochSummary]:
@@ -61,7 +54,8 @@ def summarize(records: list[StepRecord], setup: Setup) -> list[EpochSummary]:
             e, len(recs), sum(margins) / len(margins) if margins else None,
             epoch_succeeded(records, e, setup.learning) if e.success is not None else None,
             recs[-1].memorized_states, sum(r.falls for r in recs), sum(r.attempts - 1 for r in recs),
-            learned_cycle(recs) if e.deficient_legs else None))
+            learned_cycle(recs, setup.tables.margins_with_deficient(e.deficient_legs)[1]) if e.deficient_legs
+            else None))
     return out
 
 
@@ -87,7 +81,7 @@ def format_summary(summaries: list[EpochSummary]) -> str:
                      f"{s.falls:>7}{s.retries:>9}")
     for s in summaries:
         if s.epoch.deficient_legs:
-            gait = format_cycle(s.cycle, s.epoch.deficient_legs) if s.cycle else "none (no cycle at the end)"
+            gait = format_cycle(s.cycle, s.epoch.deficient_legs) if s.cycle else "none (the epoch ends in no cycle)"
             lines.append(f"epoch {s.epoch.name} learned gait: {gait}")
     judged = [s for s in summaries if s.success is not None]
     if judged:
