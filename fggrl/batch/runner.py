@@ -7,6 +7,7 @@ chunks; a worker builds the tables of a setup once and keeps them for the chunks
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import math
 import os
@@ -56,7 +57,15 @@ def run_chunk(key: str, p: tuple, start: int, seeds) -> list:
         if len(_SETUPS) >= 4:
             _SETUPS.pop(next(iter(_SETUPS)))
         setup = _SETUPS[key] = Setup(*p)
-    return [summarize(run_episode(setup, seed, start + i), setup, start + i) for i, seed in enumerate(seeds)]
+    # episodes allocate many small objects and create no reference cycles: the cyclic collector would
+    # only rescan the growing caches (about 10% of the time), so it rests while a chunk runs
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return [summarize(run_episode(setup, seed, start + i), setup, start + i) for i, seed in enumerate(seeds)]
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def tasks_for(n_points: int, episodes: int, seed: int, jobs: int) -> list[Task]:
