@@ -1,0 +1,18 @@
+"""``fggrl replay LOG``: re-run a logged episode from its stored specs and seed; exit 1 if it differs."""
+
+
+def add_parsers(sub) -> None:
+    p = sub.add_parser("replay", help="re-run a log from the specs and seed it stores and compare event by event")
+    p.add_argument("log", help="an fggrl MCAP log")
+    p.add_argument("--backend", choices=("sim",), help="replay a serial-robot run against the simulated robot "
+                                                      "and report where its falls differed from the model's")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from fggrl.audit.replay import format_report, replay_contents
+    from fggrl.log.reader import read_log
+
+    report = replay_contents(read_log(args.log), args.backend)
+    print(format_report(report))
+    return 0 if report.identical else 1
