@@ -15,6 +15,7 @@ from fggrl.model.state import RETURN
 from fggrl.model.stepping import phases, touchdown_of
 
 EventSink = Callable[[str, dict], None]  # (topic, message) -> None; the run's log
+PHASES = ("touchdown", "lift", "retract")  # the phases of one iteration (section 5.1)
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,9 @@ class RobotBackend(ABC):
     @abstractmethod
     def stand_up(self, state: tuple[int, ...]) -> None:
         """After a fall: stand the robot up again at ``state`` (P(n), section 5 Step 3)."""
+
+    def set_deficient(self, legs) -> None:
+        """An experiment's leg failure. Only a simulated robot can fail a leg; a real one ignores it."""
 
     def stop(self, reason: str) -> None:
         """Leave the robot in a safe stop (servos held or released, per the spec)."""

@@ -19,7 +19,7 @@ from typing import Mapping
 
 import serial
 
-from fggrl.backends.base import BackendFault, EventSink, Iteration, Outcome, RobotBackend
+from fggrl.backends.base import PHASES, BackendFault, EventSink, Iteration, Outcome, RobotBackend
 from fggrl.errors import FggrlError
 from fggrl.hardware import ssc32
 from fggrl.hardware.poses import Foot, air_target, ground_target, pose_pulses, state_feet
@@ -28,7 +28,6 @@ from fggrl.model.geometry import Robot, state_margin
 from fggrl.model.state import RETURN
 
 TOPIC = "/fggrl/serial"
-PHASES = ("touchdown", "lift", "retract")
 _LINK_ERRORS = (serial.SerialException, OSError)
 
 

@@ -9,12 +9,11 @@ told at each epoch change (``set_deficient``); the supervisor is not told.
 
 from __future__ import annotations
 
-from fggrl.backends.base import BackendFault, EventSink, Iteration, Outcome, RobotBackend
+from fggrl.backends.base import PHASES, BackendFault, EventSink, Iteration, Outcome, RobotBackend
 from fggrl.model.geometry import is_stable
 from fggrl.model.state import encode
 from fggrl.model.tables import Tables
 
-PHASES = ("touchdown", "lift", "retract")
 
 
 class SimBackend(RobotBackend):

@@ -1,7 +1,21 @@
 """``fggrl virtual-robot``: a virtual SSC-32 hexapod on a pseudo-terminal or a TCP port."""
 
 
-def add_parsers(sub) -> None:
-    from fggrl.hardware.cli import add_parser
+def add_parsers(subparsers) -> None:
+    p = subparsers.add_parser("virtual-robot", help="serve a virtual SSC-32 hexapod for the serial backend",
+                              description="Serve a virtual SSC-32 hexapod on a pseudo-terminal (default) or on "
+                                          "socket://127.0.0.1:PORT; point the serial backend at the printed URL.")
+    p.add_argument("--tcp", type=int, metavar="PORT", help="listen on 127.0.0.1:PORT instead of a pseudo-terminal")
+    p.add_argument("--disable-leg", type=int, action="append", default=[], metavar="N",
+                   help="leg N (1..6) never reaches the ground (repeatable)")
+    p.add_argument("--robot", metavar="SPEC", help="robot spec (default specs/ea308.toml)")
+    p.add_argument("--hardware", metavar="SPEC", help="hardware spec (default specs/ea308-hardware.toml)")
+    p.add_argument("--emulate-baud", action="store_true", help="delay bytes as the spec's baud rate would")
+    p.add_argument("--verbose", "-v", action="store_true", help="print every command received")
+    p.set_defaults(func=_run)
 
-    add_parser(sub)
+
+def _run(args) -> int:
+    from fggrl.hardware.cli import run
+
+    return run(args)

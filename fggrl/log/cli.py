@@ -11,8 +11,6 @@ import os
 import sys
 
 from fggrl.log.errors import LogError
-from fggrl.log.info import format_info, info, write_csv
-from fggrl.log.reader import read_log
 
 
 def add_parsers(subparsers) -> None:
@@ -35,12 +33,17 @@ def add_parsers(subparsers) -> None:
 
 
 def _info(args) -> int:
+    from fggrl.log.info import format_info, info
+
     d = info(args.log)
     print(json.dumps(d, indent=2) if args.json else format_info(d))
     return 0
 
 
 def _export(args) -> int:
+    from fggrl.log.info import write_csv
+    from fggrl.log.reader import read_log
+
     log = read_log(args.log)
     if not log.complete:
         print(f"warning: {log.path}: {log.recovered}", file=sys.stderr)

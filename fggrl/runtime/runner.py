@@ -35,9 +35,7 @@ def run_episode(setup: Setup, seed, *, backend: RobotBackend | None = None, reco
             epoch = exp.epoch_at(step)
             if epoch is not current:
                 current = epoch
-                set_deficient = getattr(backend, "set_deficient", None)  # only a simulated robot can fail a leg
-                if set_deficient is not None:
-                    set_deficient(epoch.deficient_legs)
+                backend.set_deficient(epoch.deficient_legs)  # only a simulated robot can fail a leg
                 sup.new_epoch(epoch)
             sup.take_step(step)
             if progress is not None:
