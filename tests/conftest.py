@@ -1,3 +1,5 @@
+import dataclasses
+
 import pytest
 
 from fggrl.model.tables import build_tables
@@ -12,3 +14,17 @@ def robot():
 @pytest.fixture(scope="session")
 def tables(robot):
     return build_tables(robot)
+
+
+@pytest.fixture(scope="session")
+def hw():
+    """The shipped hardware spec with short moves, so that an iteration on the virtual robot takes ~0.2 s."""
+    from fggrl.hardware import load_hardware
+
+    h = load_hardware()
+    return dataclasses.replace(
+        h, moves=dataclasses.replace(h.moves, swing_ms=15, touchdown_ms=15, lift_ms=15, retract_ms=20, settle_ms=120),
+        serial=dataclasses.replace(h.serial, poll_ms=5, reply_timeout_ms=150, version_timeout_ms=300,
+                                   move_timeout_ms=300),
+        stand_up=tuple(dataclasses.replace(p, ms=15) for p in h.stand_up),
+        virtual=dataclasses.replace(h.virtual, tip_ms=80))

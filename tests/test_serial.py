@@ -24,18 +24,6 @@ RELEASE = re.compile(rb"^(#\d{1,2}P0)+\r$")
 QUERIES = {b"VER\r", b"Q\r", b"A B C D\r"}
 
 
-@pytest.fixture(scope="module")
-def hw():
-    """The shipped hardware with short moves, so that a test iteration takes ~0.2 s."""
-    h = load_hardware()
-    return dataclasses.replace(
-        h, moves=dataclasses.replace(h.moves, swing_ms=15, touchdown_ms=15, lift_ms=15, retract_ms=20, settle_ms=120),
-        serial=dataclasses.replace(h.serial, poll_ms=5, reply_timeout_ms=150, version_timeout_ms=300,
-                                   move_timeout_ms=300),
-        stand_up=tuple(dataclasses.replace(p, ms=15) for p in h.stand_up),
-        virtual=dataclasses.replace(h.virtual, tip_ms=80))
-
-
 class Wire:
     """The event sink: every byte exchange the backend reports."""
 

@@ -6,7 +6,6 @@ robot predicts, so the episode equals the batch engine's for the same seed; its 
 while the model expects leg 6 to fail, shows up as falls that differ from the model's.
 """
 
-import dataclasses
 
 import pytest
 
@@ -15,7 +14,6 @@ from fggrl.audit.replay import replay_contents
 from fggrl.backends.serial import SerialBackend
 from fggrl.batch.engine import run_episode as batch_episode
 from fggrl.episode import Setup
-from fggrl.hardware import load_hardware
 from fggrl.hardware.virtual import VirtualRobotServer, VirtualSSC32
 from fggrl.log.reader import read_log
 from fggrl.runtime.recorder import Recorder, open_log
@@ -39,17 +37,6 @@ def setup(tmp_path_factory):
     spec = tmp_path_factory.mktemp("exp") / "five.toml"
     spec.write_text(FIVE)
     return Setup.load(spec)
-
-
-@pytest.fixture(scope="module")
-def hw():
-    h = load_hardware()
-    return dataclasses.replace(
-        h, moves=dataclasses.replace(h.moves, swing_ms=10, touchdown_ms=10, lift_ms=10, retract_ms=15, settle_ms=100),
-        serial=dataclasses.replace(h.serial, poll_ms=5, reply_timeout_ms=200, version_timeout_ms=400,
-                                   move_timeout_ms=400),
-        stand_up=tuple(dataclasses.replace(p, ms=10) for p in h.stand_up),
-        virtual=dataclasses.replace(h.virtual, tip_ms=60))
 
 
 def serial_run(setup, hw, seed, disabled, path):
