@@ -103,13 +103,13 @@ class UtilityTable:
             return
         if keep:
             for p, d in self.out.items():
-                for q, u in d.items():
+                for q in d:
                     if (p, q) not in keep:
-                        d[q] = u * f
+                        d[q] *= f
         else:
             for d in self.out.values():
-                for q, u in d.items():
-                    d[q] = u * f
+                for q in d:
+                    d[q] *= f
         if self.sink:
             self.sink("evaporate", factor=f, kept=sorted(keep))
 
@@ -160,7 +160,16 @@ class UtilityTable:
         out = self.out
         dead_states = None
         for p, d in out.items():
-            if d:
+            if len(d) == 1:  # the common case: min and sum are the one utility
+                (u,) = d.values()
+                if u >= lo_t and (p == INITIAL or u >= lo_s):
+                    continue
+                if u < lo_t:
+                    (q,) = d
+                    del d[q]
+                    if sink:
+                        sink("remove-transition", src=p, dst=q, before=u, reason="below-min-transition")
+            elif d:
                 if min(d.values()) < lo_t:
                     for q in [q for q, u in d.items() if u < lo_t]:
                         u = d.pop(q)

@@ -71,7 +71,7 @@ def run_chunk(key: str, p: tuple, start: int, seeds) -> list:
 def tasks_for(n_points: int, episodes: int, seed: int, jobs: int) -> list[Task]:
     """Chunks of every point's episodes: small enough to balance ``jobs`` workers and show progress."""
     seeds = episode_seeds(seed, episodes)
-    size = max(1, min(50, math.ceil(episodes * n_points / (max(1, jobs) * 6))))
+    size = max(1, min(50, math.ceil(episodes * n_points / (max(1, jobs) * 16))))
     return [Task(pt, s, tuple(seeds[s:s + size])) for pt in range(n_points) for s in range(0, episodes, size)]
 
 
