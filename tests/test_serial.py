@@ -12,7 +12,6 @@ from fggrl.backends.base import BackendFault, Iteration
 from fggrl.backends.serial import TOPIC, SerialBackend
 from fggrl.hardware import ssc32
 from fggrl.hardware.poses import ground_target, pose_pulses, state_feet
-from fggrl.hardware.spec import load_hardware
 from fggrl.hardware.virtual import Faults, VirtualRobotServer, VirtualSSC32
 from fggrl.model.geometry import is_stable, state_margin
 from fggrl.model.stepping import is_successor, successors
