@@ -81,3 +81,9 @@ def test_report_and_overrides_on_the_command_line(capsys):
     assert main(["montecarlo", "--episodes", "4", "--set", "learning.readings.nope=1"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("fggrl montecarlo:") and "learning.readings.nope" in err and "\n" not in err
+
+
+def test_plots_are_written(tmp_path, capsys):
+    assert main(["montecarlo", "--episodes", "6", "--jobs", "1", "--plots", str(tmp_path)]) == 0
+    for name in ("success.png", "cycle-steps.png"):
+        assert (tmp_path / name).stat().st_size > 1000

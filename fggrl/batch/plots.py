@@ -31,9 +31,10 @@ def _bars(ax, names, rates, cis, paper, label):
         ax.bar(x + 0.2, [paper.get(n, float("nan")) for n in names], 0.4, label="paper (section 6)",
                color="tab:gray")
     ax.set_xticks(x, names)
-    ax.set_ylim(0, 1.05)
+    ax.set_ylim(0, 1.25)
+    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
     ax.set_ylabel("success rate")
-    ax.legend(loc="lower left")
+    ax.legend(loc="upper center", ncol=2, fontsize=8)
 
 
 def success_plot(mc, path: str | Path) -> Path:

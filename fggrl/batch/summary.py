@@ -82,8 +82,16 @@ def clean_run_start(records: list[StepRecord], length: int = CLEAN_RUN) -> int |
     return None
 
 
+def _epoch(records: list[StepRecord], epoch: Epoch) -> list[StepRecord]:
+    """The epoch's records: a slice when there is one record per step (both engines), else a scan."""
+    part = records[epoch.first_step - 1:epoch.last_step]
+    if part and part[0].step == epoch.first_step and part[-1].step == epoch.first_step + len(part) - 1:
+        return part
+    return epoch_records(records, epoch)
+
+
 def five_legged(records: list[StepRecord], epoch: Epoch) -> FiveLegged:
-    recs = epoch_records(records, epoch)
+    recs = _epoch(records, epoch)
     tail = recs[-epoch.success.last_steps:] if epoch.success else []
     found = cycle_start(recs)
     run = clean_run_start(recs)
@@ -100,7 +108,7 @@ def summarize(records: list[StepRecord], setup: Setup, episode: int) -> EpisodeS
     tail_margin, five = {}, {}
     for e in setup.experiment.criteria:
         if e.success.kind == "margin-above":
-            margins = [r.margin for r in epoch_records(records, e)[-e.success.last_steps:]]
+            margins = [r.margin for r in _epoch(records, e)[-e.success.last_steps:]]
             ok = margins and all(m is not None for m in margins)
             tail_margin[e.name] = sum(margins) / len(margins) if ok else None
         else:
