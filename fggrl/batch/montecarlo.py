@@ -19,6 +19,13 @@ from fggrl.episode import Setup
 from fggrl.model.state import fmt
 
 
+def _physical(cycle: tuple[int, ...], deficient) -> tuple[str, ...]:
+    """A cycle as the robot walks it: deficient legs printed X (their commands do not matter)."""
+    shown = [fmt(q, deficient=deficient) for q in cycle]
+    i = shown.index(min(shown))
+    return tuple(shown[i:] + shown[:i])
+
+
 @dataclass
 class MonteCarlo:
     setup: Setup
@@ -72,7 +79,8 @@ class MonteCarlo:
         return out
 
     def cycles(self, top: int = 5) -> dict[str, dict]:
-        """Five-legged cycles (fggrl.batch.summary): how many episodes established one, when, and which."""
+        """Five-legged cycles (fggrl.batch.summary): how many episodes established one, when, and which
+        (counted as the robot walks them, the deficient legs' commands left out)."""
         out = {}
         for e in self.setup.experiment.criteria:
             if e.success.kind == "margin-above":
@@ -80,15 +88,15 @@ class MonteCarlo:
             five = [s.five[e.name] for s in self.summaries]
             steps = [f.cycle_step for f in five if f.cycle_step is not None]
             runs = [f.clean_run_step for f in five if f.clean_run_step is not None]
-            patterns = Counter(f.cycle for f in five if f.cycle is not None)
+            patterns = Counter(_physical(f.cycle, e.deficient_legs) for f in five if f.cycle is not None)
             out[e.name] = {
                 "established": len(steps),
+                "distinct": len(patterns),
                 "median_step": statistics.median(steps) if steps else None,
                 "quartiles": statistics.quantiles(steps, n=4) if len(steps) > 1 else None,
                 "clean_run_established": len(runs),
                 "clean_run_median_step": statistics.median(runs) if runs else None,
-                "top": [{"cycle": " -> ".join(fmt(q, deficient=e.deficient_legs) for q in c),
-                         "episodes": n} for c, n in patterns.most_common(top)],
+                "top": [{"cycle": " -> ".join(c), "episodes": n} for c, n in patterns.most_common(top)],
             }
         return out
 
@@ -142,6 +150,6 @@ def format_report(mc: MonteCarlo) -> str:
     for name, c in mc.cycles().items():
         med = "-" if c["median_step"] is None else f"{c['median_step']:g}"
         lines.append(f"{name}: a five-legged cycle established in {c['established']} episodes "
-                     f"(median step {med} of the epoch); most frequent:")
+                     f"(median step {med} of the epoch), {c['distinct']} distinct cycles; most frequent:")
         lines += [f"    {t['episodes']:>5}  {t['cycle']}" for t in c["top"]]
     return "\n".join(lines)
