@@ -55,6 +55,8 @@ def test_dask_errors_are_one_line(setup, monkeypatch):
     with pytest.raises(UsageError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9") as exc:
         run_montecarlo(setup, 2, 0, executor="dask", scheduler="tcp://127.0.0.1:9", progress=False)
     assert "\n" not in str(exc.value)
+    with pytest.raises(UsageError, match="missing port number"):
+        run_montecarlo(setup, 2, 0, executor="dask", scheduler="localhost", progress=False)
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if the cluster extra were not installed
     with pytest.raises(UsageError, match=r"pip install 'fggrl\[cluster\]'"):
         run_montecarlo(setup, 2, 0, executor="dask", scheduler="tcp://127.0.0.1:9", progress=False)

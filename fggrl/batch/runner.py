@@ -122,6 +122,16 @@ def _dask(setups: list[Setup], tasks: list[Task], scheduler: str | None, done: C
         raise UsageError("--executor dask needs Dask: pip install 'fggrl[cluster]'") from None
     if not scheduler:
         raise UsageError("--executor dask needs --scheduler ADDRESS (e.g. tcp://10.0.0.5:8786)")
+    try:  # a malformed address is refused before a Client exists (a half-made Client is noisy at exit)
+        from distributed.comm import get_address_host_port, parse_address
+        from distributed.comm.registry import get_backend
+
+        scheme = parse_address(scheduler)[0]
+        get_backend(scheme)
+        if scheme != "inproc":
+            get_address_host_port(scheduler)
+    except ValueError as exc:
+        raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     try:
         client = Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - any failure to connect is the user's to fix
