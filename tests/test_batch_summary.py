@@ -39,5 +39,5 @@ def test_no_cycle_without_two_full_periods_or_with_an_unclean_last_step():
 def test_clean_run_is_the_first_of_ten_first_attempt_five_legged_steps():
     records = walk(list(range(30)))
     records[3] = rec(4, 3, 4, attempts=3)
-    assert clean_run_start(records) == 4
-    assert clean_run_start(walk(list(range(30)), legs="six")) is None
+    assert clean_run_start(records, 10) == 4
+    assert clean_run_start(walk(list(range(30)), legs="six"), 10) is None

@@ -12,7 +12,6 @@ import copy
 from pathlib import Path
 
 from fggrl.episode import Setup
-from fggrl.errors import SpecError
 from fggrl.specs import experiment as exp_spec
 from fggrl.specs import learning as learning_spec
 from fggrl.specs import robot as robot_spec
@@ -142,4 +141,4 @@ def setup_with(overrides: dict[str, object] | None = None, experiment=None) -> S
     return SpecBase(experiment).setup(overrides)
 
 
-__all__ = ["SpecBase", "UnknownKey", "assign", "setup_with", "SpecError"]
+__all__ = ["SpecBase", "UnknownKey", "assign", "setup_with"]

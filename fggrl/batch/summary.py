@@ -9,7 +9,8 @@ When is a five-legged cycle established? At the first step of the epoch from whi
 end of the epoch, (i) every step is a stable five-legged step at its first attempt and (ii) the
 states repeat one cycle of k states, seen at least twice (so P(t + k) = P(t) throughout). A
 stable walk that never settles into a cycle has no cycle step. ``clean_run_step`` is the looser
-alternative: the first step of the first ten consecutive first-attempt five-legged steps.
+alternative: the first step of the first run of consecutive first-attempt five-legged steps as long
+as the epoch's judged tail (ten steps in Table 1).
 """
 
 from __future__ import annotations
@@ -18,9 +19,6 @@ from dataclasses import dataclass, field
 
 from fggrl.episode import Setup, StepRecord, epoch_records, judge
 from fggrl.specs.experiment import Epoch
-
-CLEAN_RUN = 10  # consecutive first-attempt five-legged steps for ``clean_run_step``
-
 
 @dataclass(frozen=True)
 class FiveLegged:
@@ -33,7 +31,7 @@ class FiveLegged:
     tail_six_legged: int  # judged steps still walked on six legs (the robot had not fallen yet)
     cycle_step: int | None  # step within the epoch (1-based) at which the cycle is established
     cycle: tuple[int, ...] | None  # the cycle's states, rotated to start at its smallest code
-    clean_run_step: int | None
+    clean_run_step: int | None  # step within the epoch where the first clean run starts
 
 
 @dataclass(frozen=True)
@@ -73,7 +71,8 @@ def cycle_start(records: list[StepRecord]) -> tuple[int, tuple[int, ...]] | None
     return c + s, tuple(cyc[i:] + cyc[:i])
 
 
-def clean_run_start(records: list[StepRecord], length: int = CLEAN_RUN) -> int | None:
+def clean_run_start(records: list[StepRecord], length: int) -> int | None:
+    """Index of the first of ``length`` consecutive first-attempt five-legged steps."""
     run = 0
     for i, r in enumerate(records):
         run = run + 1 if _clean(r) else 0
@@ -92,10 +91,14 @@ def _epoch(records: list[StepRecord], epoch: Epoch) -> list[StepRecord]:
 
 def five_legged(records: list[StepRecord], epoch: Epoch) -> FiveLegged:
     recs = _epoch(records, epoch)
-    tail = recs[-epoch.success.last_steps:] if epoch.success else []
+    n = epoch.success.last_steps
+    tail = recs[-n:]
     found = cycle_start(recs)
-    run = clean_run_start(recs)
-    step = lambda i: recs[i].step - epoch.first_step + 1  # noqa: E731
+    run = clean_run_start(recs, n)
+
+    def step(i: int) -> int:
+        return recs[i].step - epoch.first_step + 1
+
     return FiveLegged(
         falls=sum(r.falls for r in recs), resets=sum(r.source == "reset" for r in recs),
         tail_falls=sum(r.falls for r in tail), tail_resets=sum(r.source == "reset" for r in tail),

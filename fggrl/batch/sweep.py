@@ -23,6 +23,7 @@ import csv
 import itertools
 import json
 import statistics
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -129,8 +130,6 @@ def load_sweep(path: str | Path) -> Sweep:
 def run_sweep(sweep: Sweep, episodes: int | None = None, jobs: int = 1, executor: str = "local",
               scheduler: str | None = None, seed: int | None = None,
               progress: bool | None = None) -> list[MonteCarlo]:
-    import time
-
     n = episodes or sweep.episodes
     s = sweep.seed if seed is None else seed
     t0 = time.perf_counter()
