@@ -122,8 +122,9 @@ def main() -> int:
 
     rates = fsg_rates(timer, args.repeats)
     print("free state generation: " + "  ".join(f"v={v} {r:,.0f} states/s" for v, r in rates.items()))
-    one = episodes_per_second(timer, min(args.episodes, 300), 1, args.repeats)
-    print(f"1 process : {one:7.1f} episodes/s  ({1000 / one:.2f} ms per episode)")
+    one = episodes_per_second(timer, args.episodes, 1, args.repeats)
+    print(f"1 process  : {one:7.1f} episodes/s  ({1000 / one:.2f} ms per episode, "
+          f"{args.episodes / one:.2f} s for {args.episodes} episodes)")
     two = episodes_per_second(timer, args.episodes, 2, args.repeats)
     print(f"2 processes: {two:7.1f} episodes/s  ({args.episodes / two:.2f} s for {args.episodes} episodes)")
     wall = command_wall(args.episodes, 2, args.repeats)
