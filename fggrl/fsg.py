@@ -13,14 +13,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fggrl.model.state import LEGS, decode
+from fggrl.model.state import LEGS, decode, encode
 from fggrl.model.stepping import landing_targets, retract
-from fggrl.model.tables import Tables
+from fggrl.model.tables import Tables, rule_of_neighbourhood
 
 _W = tuple(6 ** (LEGS - 1 - i) for i in range(LEGS))  # base-6 digit weights, leg 1 first
 _BIT = tuple(1 << i for i in range(LEGS))
-# _VIOLATES[m]: the legs lifted in bit mask m break the rule of neighbourhood (two neighbours on the circle)
-_VIOLATES = tuple(bool(m & ((m >> 1) | ((m & 1) << (LEGS - 1)))) for m in range(1 << LEGS))
+
+
+def _violations() -> tuple[bool, ...]:
+    """For each bit mask of lifted legs, whether it breaks the rule of neighbourhood (the model's rule)."""
+    rn = rule_of_neighbourhood()
+    return tuple(not rn[encode([0 if m & _BIT[i] else 1 for i in range(LEGS)])] for m in range(1 << LEGS))
+
+
+_VIOLATES = _violations()  # indexed by the bit mask of the lifted legs
 _LEGS_IN = tuple(tuple(i for i in range(LEGS) if m & _BIT[i]) for m in range(1 << LEGS))  # bit mask -> legs
 
 
