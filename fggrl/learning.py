@@ -28,7 +28,8 @@ def reward_eq1(margin: float, v_used: int, v_commanded: int, nominal: float, slo
 
 
 def reward_eq5(stable: bool, learning: Learning) -> float:
-    """Eq. (5): reinforcement r_sw of five-legged walking (1 stable, -1.5 unstable)."""
+    """Eq. (5): reinforcement r_sw of five-legged walking: 1 for a quasi-static-stable step; -1.5 when
+    no stable transition is found (section 5, Step 6: three failed attempts, then reinitialise)."""
     return learning.stable_reward if stable else learning.give_up_reward
 
 

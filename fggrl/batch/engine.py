@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from fggrl.episode import Setup, StepRecord
 from fggrl.fsg import NotGood
-from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1
+from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1, reward_eq5
 from fggrl.model.geometry import EPS
 from fggrl.rng import uniforms_for
 
@@ -27,7 +27,7 @@ def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, 
     nominal, slowdown_r = robot.nominal_margin_cm, L.slowdown_reward
     from_initial = L.reading("five_legged_start") == "from-initial"
     fall_reward = L.reading("fall_distributes_reward")
-    n_attempts, five_speed, stable_r, give_up_r = L.attempts, L.five_speed, L.stable_reward, L.give_up_reward
+    n_attempts, five_speed, stable_r, give_up_r = L.attempts, L.five_speed, reward_eq5(True, L), reward_eq5(False, L)
     update, out = table.end_of_iteration, table.out
     n_memorized = table.n_memorized_states
 

@@ -16,7 +16,7 @@ from fggrl.backends.base import Iteration, RobotBackend
 from fggrl.episode import Setup, StepRecord
 from fggrl.errors import FggrlError
 from fggrl.fsg import NotGood
-from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1
+from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1, reward_eq5
 from fggrl.log import topics
 from fggrl.model.state import RETURN, decode
 from fggrl.model.stepping import touchdown_of
@@ -281,7 +281,7 @@ class Supervisor:
     @SUPERVISOR.action
     def reward_five(self, ev) -> None:
         """Step 2: the transition was stable, reward 1 (Eq. 5), table update."""
-        r = self.L.stable_reward
+        r = reward_eq5(True, self.L)
         self._reward(r, "eq5", self.margins[self.q])
         self.table.end_of_iteration((self.p, self.q), r)
         self._step_to("five", self.q, r, self.source)
@@ -323,7 +323,7 @@ class Supervisor:
     def give_up(self, ev) -> None:
         """Step 6: reward -1.5 over the history, clear it, stand at the initialisation state."""
         self.v = self.L.five_speed
-        r = self.L.give_up_reward
+        r = reward_eq5(False, self.L)
         self._reward(r, "eq5", None)
         self.table.end_of_iteration(None, r, reset=True)
         self._step_to("five", INITIAL, r, "reset")
