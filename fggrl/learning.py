@@ -14,6 +14,7 @@ from fggrl.model.tables import SuccessorSets, Tables
 from fggrl.specs.learning import Learning
 
 INITIAL = encode(INITIAL_STATE)
+REFUSED = -1  # a memorized transition was drawn but does not fit the speed in use (no state has this code)
 Sink = Callable[..., None] | None  # sink(kind, **fields): every utility update, for the log
 
 
@@ -261,7 +262,8 @@ class Selector:
         return q
 
     def _memorized_transition(self, p: int, allowed: frozenset) -> int | None:
-        """Step 1.i: with probability p_u one of P's transitions, drawn by utility; None if not taken."""
+        """Step 1.i: with probability p_u one of P's transitions, drawn by utility; None if none was
+        drawn, REFUSED if the one drawn is not a legal successor at this speed."""
         d = self.table.out.get(p)
         if not d:
             return None
@@ -273,7 +275,7 @@ class Selector:
         if self.trace is not None:
             self._note(q, "memorized-transition", fits, "recalled" if fits else "does not fit the speed",
                        weight=d[q])
-        return q if fits else -1
+        return q if fits else REFUSED
 
     def _memorized_state(self, p: int, allowed: frozenset, own: bool, probability: float) -> int | None:
         """A memorized state that is a legal successor of P, drawn by its weight, with ``probability``."""
@@ -302,7 +304,7 @@ class Selector:
         """Section 4.2 at the commanded speed v (P is good at v)."""
         allowed = self.succ.get(p, v, True)
         q = self._memorized_transition(p, allowed)
-        if q == -1:  # chosen but does not fit the commanded speed: free state generation
+        if q == REFUSED:  # drawn but does not fit the commanded speed: free state generation (DESIGN 4)
             return self._fsg(p, v), "fsg"
         if q is not None:
             return q, "memorized-transition"
@@ -316,11 +318,12 @@ class Selector:
         return self._fsg(p, 1), "fsg"
 
     def five_legged(self, p: int) -> tuple[int, str]:
-        """Section 5, Step 1 (i-iii), at the five-legged speed."""
+        """Section 5, Step 1 (i-iii), at the five-legged speed; a recalled transition that does not fit
+        the speed goes on to Step 1.ii, like one not recalled."""
         v = self.L.five_speed
         allowed = self.succ.get(p, v, False)
         q = self._memorized_transition(p, allowed)
-        if q is not None and q != -1:
+        if q is not None and q != REFUSED:
             return q, "memorized-transition"
         q = self._memorized_state(p, allowed, self._own_five, self.L.five_memorized_state_probability)
         if q is not None:
