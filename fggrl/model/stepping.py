@@ -88,11 +88,6 @@ def is_successor(p, q, v: int, rule: str) -> bool:
     return all(b in leg_options(a, v, rule) for a, b in zip(pl, ql))
 
 
-def check_rule(rule: str) -> str:
-    landing_targets(1, rule)
-    return rule
-
-
 __all__ = ["LANDING_RULES", "SPEEDS", "touchdown_positions", "landing_targets", "retract", "leg_options",
            "leg_move_name", "option_matrix", "successors", "is_successor"]
 

@@ -94,11 +94,6 @@ class Tables:
             self._deficient[key] = (m, [None if np.isnan(x) else float(x) for x in m.tolist()])
         return self._deficient[key]
 
-    def stable_with_deficient(self, deficient) -> np.ndarray:
-        m, _ = self.margins_with_deficient(deficient)
-        with np.errstate(invalid="ignore"):
-            return m >= self.robot.min_margin_cm - EPS
-
 
 @lru_cache(maxsize=8)
 def build_tables(robot: Robot) -> Tables:

@@ -7,7 +7,7 @@ and what was expected, so a researcher who mistypes a key never sees a traceback
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -134,4 +134,4 @@ def load_text(text: str, where: str, schema: dict, check: Callable[[dict, str], 
     return data
 
 
-__all__ = ["Field", "ListOf", "validate_table", "read_toml", "load", "field"]
+__all__ = ["Field", "ListOf", "validate_table", "read_toml", "load", "load_text"]
