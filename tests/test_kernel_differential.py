@@ -83,18 +83,33 @@ def test_another_experiment_and_a_longer_run():
         assert ks.records(seed, i) == run_episode(setup, seed, i, steps=700)
 
 
-@pytest.mark.parametrize("overrides", [{}, {"learning.readings.success_margin": "mean"},
-                                       {"learning.readings.five_legged_success": "no-reset"},
-                                       {"learning.five_legged.attempts": 1}])
-def test_a_summary_from_the_rows_it_reads_is_the_full_summary(overrides):
+def _same_summaries(overrides: dict, episodes: int, steps: int | None = None) -> None:
+    """Assert the compiled judge's summaries == the reference's (fggrl.batch.summary on the engine's records)."""
     from fggrl.batch.summary import summarize
 
     setup = _setup(json.dumps(overrides, sort_keys=True))
-    ks = KernelSetup(setup)
-    rows = ks.summary_rows()
-    assert 0 < len(rows) < setup.experiment.total_steps
-    for i, seed in enumerate(episode_seeds(RUN_SEED, 12)):
-        assert summarize(ks.records(seed, i, rows), setup, i) == summarize(run_episode(setup, seed, i), setup, i)
+    ks = KernelSetup(setup, steps)
+    for i, seed in enumerate(episode_seeds(RUN_SEED, episodes)):
+        want, got = summarize(run_episode(setup, seed, i, steps=steps), setup, i), ks.summary(seed, i)
+        assert got == want, f"{overrides}, episode {i}"
+
+
+def test_the_compiled_summary_is_the_reference_summary_over_many_seeds():
+    _same_summaries({}, 60)
+
+
+@pytest.mark.parametrize("key", ["learning.readings.success_margin", "learning.readings.five_legged_success"])
+def test_the_compiled_judge_under_each_reading_of_success(key):
+    for value in READING_VALUES[key]:
+        _same_summaries({key: value}, 12)
+
+
+@pytest.mark.parametrize("overrides, steps", [({"learning.five_legged.attempts": 1}, None),
+                                              ({"experiment.epochs.E.success.last_steps": 40}, None),
+                                              ({}, 450), ({}, 230)],
+                         ids=["attempts-1", "last-40", "cut-in-E", "cut-in-C"])
+def test_the_compiled_summary_of_short_and_odd_episodes(overrides, steps):
+    _same_summaries(overrides, 6, steps)
 
 
 readings = st.fixed_dictionaries({key: st.sampled_from(values) for key, values in READING_VALUES.items()})
@@ -103,5 +118,80 @@ readings = st.fixed_dictionaries({key: st.sampled_from(values) for key, values i
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(overrides=readings, seed=st.integers(0, 2 ** 32 - 1))
 def test_random_combinations_of_readings(overrides, seed):
+    from fggrl.batch.summary import summarize
+
     setup = _setup(json.dumps(overrides, sort_keys=True))
-    assert KernelSetup(setup).records(seed, 5) == run_episode(setup, seed, 5)
+    ks, want = KernelSetup(setup), run_episode(setup, seed, 5)
+    assert ks.records(seed, 5) == want
+    assert ks.summary(seed, 5) == summarize(want, setup, 5)
+
+
+# --- the compiled judge on records no episode would give: every branch of section 6's criteria --------
+
+SHORT = {"experiment.epochs.A.steps": 12, "experiment.epochs.B.steps": 3, "experiment.epochs.C.steps": 12,
+         "experiment.epochs.D.steps": 3, "experiment.epochs.E.steps": 30}
+MARGINS = [float("nan"), 5.9, 6.0, 6.0000001, 6.3, 7.5, 12.0]  # around section 6's 6 cm
+
+
+def _as_arrays(records, setup):
+    """Records laid out as the kernel writes them (fggrl.kernel.episode's R and RF)."""
+    import numpy as np
+
+    from fggrl.episode import SOURCES
+    from fggrl.kernel import episode as k
+
+    names = [e.name for e in setup.experiment.epochs]
+    R, RF = np.zeros((len(records), 12), dtype=np.int32), np.zeros((len(records), 2))
+    for i, r in enumerate(records):
+        R[i, [k.R_STEP, k.R_EPOCH, k.R_FIVE, k.R_STATE, k.R_NEXT, k.R_SOURCE, k.R_ATTEMPTS, k.R_FALLS]] = (
+            r.step, names.index(r.epoch), r.legs == "five", r.state, r.next, SOURCES.index(r.source), r.attempts,
+            r.falls)
+        RF[i] = (float("nan") if r.margin is None else r.margin), r.reward
+    return R, RF
+
+
+@st.composite
+def judged_records(draw, setup):
+    """Records of a whole (short) experiment: a first fall somewhere, then five legs; states from a small
+    alphabet so that cycles form; falls, resets, retries and margins around 6 cm anywhere."""
+    from fggrl.episode import SOURCES, StepRecord
+
+    exp = setup.experiment
+    n = draw(st.integers(1, exp.total_steps))
+    fall = draw(st.integers(1, n + 1))
+    period = draw(st.integers(1, 4))
+    alphabet = draw(st.lists(st.integers(0, 46655), min_size=period, max_size=period, unique=True))
+    noisy = draw(st.booleans())
+    states = [alphabet[i % period] if not noisy or draw(st.integers(0, 5)) else draw(st.integers(0, 46655))
+              for i in range(n + 1)]
+    out = []
+    for step in range(1, n + 1):
+        five = step >= fall
+        clean = five and draw(st.integers(0, 3)) > 0
+        attempts = 1 if clean or not five else draw(st.integers(1, 3))
+        source = draw(st.sampled_from(SOURCES if five and not clean else SOURCES[:3]))
+        falls = draw(st.integers(0, attempts if five else 0))
+        margin = draw(st.sampled_from(MARGINS)) if draw(st.integers(0, 2)) else 7.5
+        out.append(StepRecord(0, step, exp.epoch_at(step).name, "five" if five else "six", states[step - 1],
+                              states[step], 1, 1, source, None if margin != margin else margin, 0.0, attempts,
+                              falls, 0, 0))
+    return out
+
+
+@pytest.mark.parametrize("readings", [
+    {"learning.readings.success_margin": m, "learning.readings.five_legged_success": f}
+    for m in READING_VALUES["learning.readings.success_margin"]
+    for f in READING_VALUES["learning.readings.five_legged_success"]], ids=lambda d: "/".join(d.values()))
+def test_the_compiled_judge_on_any_records(readings):
+    from fggrl.batch.summary import summarize
+
+    setup = _setup(json.dumps({**SHORT, **readings}, sort_keys=True))
+    ks = KernelSetup(setup)
+
+    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(records=judged_records(setup))
+    def check(records):
+        R, RF = _as_arrays(records, setup)
+        assert ks.summary_of(len(records), R, RF) == summarize(records, setup, 0)
+
+    check()

@@ -61,6 +61,7 @@ def payload_key(p: tuple) -> str:
 
 
 _SETUPS: dict[str, Callable] = {}  # per worker process: an episode function per setup, tables built once
+KEPT_SETUPS = 4  # how many a worker keeps (a sweep's points come in order, so a few suffice)
 
 
 def _episode_function(p: tuple) -> Callable:
@@ -71,9 +72,7 @@ def _episode_function(p: tuple) -> Callable:
     if p[4] is None:
         from fggrl.kernel.run import KernelSetup
 
-        ks = KernelSetup(setup)
-        rows = ks.summary_rows()
-        return lambda seed, i: summarize(ks.records(seed, i, rows), setup, i)
+        return KernelSetup(setup).summary
     from fggrl.runtime.machines import machine_from_text
     from fggrl.runtime.runner import run_episode
 
@@ -82,13 +81,19 @@ def _episode_function(p: tuple) -> Callable:
     return lambda seed, i: summarize(run_episode(setup, seed, episode=i, machines=machines), setup, i)
 
 
-def run_chunk(key: str, p: tuple, start: int, seeds) -> list:
-    """Worker side: run and summarise episodes ``start ..`` of the setup ``p``."""
+def _prepared(key: str, p: tuple) -> Callable:
+    """The episode function of the setup ``p``, built once per process."""
     episode = _SETUPS.get(key)
     if episode is None:
-        if len(_SETUPS) >= 4:
+        if len(_SETUPS) >= KEPT_SETUPS:
             _SETUPS.pop(next(iter(_SETUPS)))
         episode = _SETUPS[key] = _episode_function(p)
+    return episode
+
+
+def run_chunk(key: str, p: tuple, start: int, seeds) -> list:
+    """Worker side: run and summarise episodes ``start ..`` of the setup ``p``."""
+    episode = _prepared(key, p)
     # episodes allocate many small objects and create no reference cycles: the cyclic collector would
     # only rescan the growing caches (about 10% of the time), so it rests while a chunk runs
     enabled = gc.isenabled()
@@ -175,6 +180,9 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
         from fggrl.kernel.run import load_compiled  # find it in the cache
 
         load_compiled(setups[0])
+        if method == "fork":  # and the first setups' episode functions, tables built, ready to run
+            for key, p in list(zip(keys, payloads))[:KEPT_SETUPS]:
+                _prepared(key, p)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context(method)) as pool:
         running: dict = {}
         for t in itertools.chain(tasks, [None]):  # a few chunks in flight: memory flat in the episodes

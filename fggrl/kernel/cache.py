@@ -6,7 +6,7 @@ import os
 import sys
 from pathlib import Path
 
-SOURCE = Path(__file__).with_name("episode.py")  # the compiled module; numba recompiles when it changes
+SOURCES = tuple(Path(__file__).with_name(n) for n in ("episode.py", "judge.py"))  # numba recompiles when they change
 
 
 def cache_dir() -> Path:
@@ -30,8 +30,9 @@ def prepare() -> Path:
 
 
 def _marker(where: Path) -> Path:
-    st = SOURCE.stat()  # numba keys its cache by the source's modification time and size, so do we
-    return where / f"fggrl-kernel-{int(st.st_mtime)}-{st.st_size}.ok"
+    # numba keys its cache by each source's modification time and size, so do we
+    key = "-".join(f"{int(st.st_mtime)}-{st.st_size}" for st in (p.stat() for p in SOURCES))
+    return where / f"fggrl-kernel-{key}.ok"
 
 
 def is_warm(where: Path) -> bool:

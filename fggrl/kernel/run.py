@@ -1,8 +1,9 @@
 """Episodes on the compiled kernel: a setup as flat arrays, and the records back as StepRecords.
 
 ``KernelSetup(setup)`` lays a setup out once (the model's tables from fggrl.model.tables, the
-constants and readings of the learning spec as codes); ``run_records`` runs episode ``episode`` with
-seed ``seed`` and gives the same StepRecords as fggrl.batch.engine.run_episode.
+constants and readings of the learning spec as codes). ``records(seed, episode)`` runs an episode and
+gives the same StepRecords as fggrl.batch.engine.run_episode; ``summary(seed, episode)`` judges it on
+the compiled judge (fggrl.kernel.judge) and gives the EpisodeSummary a study keeps, with no records.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from fggrl.kernel import cache
 
 _WHERE = cache.prepare()  # before numba is imported
 
+from fggrl.batch.summary import EpisodeSummary, FiveLegged  # noqa: E402
 from fggrl.episode import SOURCES, Setup, StepRecord  # noqa: E402
 from fggrl.fsg import NotGood  # noqa: E402
 from fggrl.learning import INITIAL, eq3_weights  # noqa: E402
@@ -25,9 +27,11 @@ from fggrl.model.geometry import EPS  # noqa: E402
 from fggrl.model.state import DIGITS, LEGS, N_STATES, SPEEDS  # noqa: E402
 from fggrl.model.stepping import landing_targets, leg_options  # noqa: E402
 from fggrl.specs.learning import (PU, Draw, Evaporation, FiveLeggedReward, FiveLeggedStart,  # noqa: E402
-                                  HistoryAtReset, MemorizedStates, NegativeRewardScale, Order, StateWeight)
+                                  FiveLeggedSuccess, HistoryAtReset, MemorizedStates, NegativeRewardScale, Order,
+                                  StateWeight, SuccessMargin)
 
 from fggrl.kernel import episode as k  # noqa: E402
+from fggrl.kernel import judge as j  # noqa: E402
 
 
 def _codes(kind: type[Enum], codes: dict) -> dict:
@@ -50,6 +54,19 @@ INCOMING = _codes(StateWeight, {StateWeight.INCOMING: 1, StateWeight.OUTGOING: 0
 FROM_INITIAL = _codes(FiveLeggedStart, {FiveLeggedStart.FROM_INITIAL: 1, FiveLeggedStart.FROM_P: 0})
 CLEAR = _codes(HistoryAtReset, {HistoryAtReset.CLEAR: 1, HistoryAtReset.KEEP: 0})
 BLENDED = _codes(FiveLeggedReward, {FiveLeggedReward.BLENDED: 1, FiveLeggedReward.EQ5: 0})
+SUCCESS_MARGIN = _codes(SuccessMargin, {SuccessMargin.EVERY: j.MARGIN_EVERY, SuccessMargin.MEAN: j.MARGIN_MEAN})
+FIVE_SUCCESS = _codes(FiveLeggedSuccess, {FiveLeggedSuccess.FIRST_ATTEMPT: j.FIVE_FIRST_ATTEMPT,
+                                          FiveLeggedSuccess.NO_FALL: j.FIVE_NO_FALL,
+                                          FiveLeggedSuccess.NO_RESET: j.FIVE_NO_RESET})
+
+
+def _criterion(epoch, readings) -> tuple[int, ...]:
+    """An epoch's success criterion (section 6) as a row of fggrl.kernel.judge's C."""
+    if epoch.success.kind == "margin-above":
+        kind, mode = j.KIND_MARGIN, SUCCESS_MARGIN[readings.success_margin]
+    else:
+        kind, mode = j.KIND_FIVE, FIVE_SUCCESS[readings.five_legged_success]
+    return epoch.first_step, epoch.last_step, kind, epoch.success.last_steps, mode
 
 
 class KernelSetup:
@@ -106,14 +123,18 @@ class KernelSetup:
         pi[k.I_CLEAR_AT_RESET], pi[k.I_N_STEPS], pi[k.I_INITIAL] = CLEAR[r.history_at_reset], n_steps, INITIAL
         pi[k.I_BLENDED] = BLENDED[r.five_legged_reward]
         self.pi = pi
+        self.criteria = np.array([_criterion(e, r) for e in exp.criteria], dtype=np.int64).reshape(-1, j.C_MODE + 1)
+        self.criteria_margin = np.array([e.success.margin_cm or 0.0 for e in exp.criteria], dtype=np.float64)
+        self._criteria_names = [e.name for e in exp.criteria]
         self._capacity, self._history = n_steps + 2, L.history
+        self._n_criteria = len(exp.criteria)
         self._local = threading.local()  # one workspace per thread (a Dask worker runs chunks in threads)
 
     @property
     def work(self) -> "Workspace":
         w = getattr(self._local, "work", None)
         if w is None:
-            w = self._local.work = Workspace(self._capacity, self._history)
+            w = self._local.work = Workspace(self._capacity, self._history, self._n_criteria)
         return w
 
     def run(self, seed) -> tuple[int, np.ndarray, np.ndarray]:
@@ -135,34 +156,47 @@ class KernelSetup:
             raise NotGood("free state generation needs a state good at v=1")
         return n, w.R, w.RF
 
-    def records(self, seed, episode: int = 0, rows=None) -> list[StepRecord]:
-        """The StepRecords of one episode, as fggrl.batch.engine.run_episode gives them (only the
-        ``rows`` given, e.g. ``summary_rows()``; the kernel writes one record per step, row = step - 1)."""
+    def records(self, seed, episode: int = 0) -> list[StepRecord]:
+        """The StepRecords of one episode, as fggrl.batch.engine.run_episode gives them."""
         n, R, RF = self.run(seed)
-        rows = slice(0, n) if rows is None else rows[rows < n]
-        c, (m, r) = R[rows].T.tolist(), RF[rows].T.tolist()
+        c, (m, r) = R[:n].T.tolist(), RF[:n].T.tolist()
         return list(map(StepRecord, repeat(episode), c[k.R_STEP], map(self.epoch_names.__getitem__, c[k.R_EPOCH]),
                         map(("six", "five").__getitem__, c[k.R_FIVE]), c[k.R_STATE], c[k.R_NEXT], c[k.R_VCMD],
                         c[k.R_V], map(SOURCES.__getitem__, c[k.R_SOURCE]), [None if x != x else x for x in m], r,
                         c[k.R_ATTEMPTS], c[k.R_FALLS], c[k.R_NMEM], c[k.R_NTRANS]))
 
-    def summary_rows(self) -> np.ndarray:
-        """The rows an episode's summary reads (fggrl.batch.summary): the judged last steps of an epoch
-        judged by its margin (section 6, A and C), every step of a five-legged epoch (its falls, resets
-        and cycles, E). tests/test_kernel_differential.py checks that these give the full summary."""
-        rows = []
-        for e in self.setup.experiment.epochs:
-            if e.success is None:
+    def summary(self, seed, episode: int = 0) -> EpisodeSummary:
+        """Episode ``episode`` judged and summarised on the compiled judge (fggrl.kernel.judge): the
+        EpisodeSummary that fggrl.batch.summary.summarize gives of its records, without the records."""
+        n, R, RF = self.run(seed)
+        return self.summary_of(n, R, RF, episode)
+
+    def summary_of(self, n: int, R: np.ndarray, RF: np.ndarray, episode: int = 0) -> EpisodeSummary:
+        """The EpisodeSummary of ``n`` records laid out as the kernel writes them (R, RF)."""
+        w = self.work
+        j.summarize(R, RF, n, self.criteria, self.criteria_margin, w.O, w.OF)
+        success, tail_margin, five = {}, {}, {}
+        for e, name, o, m in zip(self.setup.experiment.criteria, self._criteria_names, w.O.tolist(), w.OF.tolist()):
+            success[name] = bool(o[j.O_SUCCESS])
+            if e.success.kind == "margin-above":
+                tail_margin[name] = None if m != m else m
                 continue
-            first = e.first_step if e.success.kind != "margin-above" else e.last_step - e.success.last_steps + 1
-            rows.extend(range(max(first, e.first_step) - 1, e.last_step))
-        return np.array(sorted(set(rows)), dtype=np.int64)
+            cycle = None
+            if o[j.O_CYCLE_ROW] >= 0:
+                states = R[o[j.O_CYCLE_ROW]:o[j.O_CYCLE_ROW] + o[j.O_CYCLE_K], k.R_STATE].tolist()
+                i = states.index(min(states))
+                cycle = tuple(states[i:] + states[:i])
+            five[name] = FiveLegged(o[j.O_FALLS], o[j.O_RESETS], o[j.O_TAIL_FALLS], o[j.O_TAIL_RESETS],
+                                    o[j.O_TAIL_SIX], None if cycle is None else o[j.O_CYCLE_STEP], cycle,
+                                    None if o[j.O_CLEAN_RUN_STEP] < 0 else o[j.O_CLEAN_RUN_STEP])
+        success["all"] = all(success.values())
+        return EpisodeSummary(episode, success, tail_margin, five)
 
 
 class Workspace:
     """The table, history and record arrays of one episode, reused episode after episode."""
 
-    def __init__(self, capacity: int, history: int):
+    def __init__(self, capacity: int, history: int, criteria: int):
         self.S = np.zeros((N_STATES, 5), dtype=np.int32)
         self.T = np.zeros((capacity, 4), dtype=np.int32)
         self.TU = np.zeros(capacity)
@@ -176,6 +210,8 @@ class Workspace:
         self.SCRATCH = np.zeros((3, LEGS), dtype=np.int64)  # free state generation's P', P'' and landing legs
         self.R = np.zeros((capacity, 12), dtype=np.int32)
         self.RF = np.zeros((capacity, 2))
+        self.O = np.zeros((criteria, j.N_OUT), dtype=np.int64)  # the compiled judge's output
+        self.OF = np.zeros(criteria)
 
 
 _COMPILED = False
