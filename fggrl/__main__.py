@@ -1,8 +1,6 @@
 """``python -m fggrl``: the same command line as ``fggrl``."""
 
-import sys
-
-from fggrl.cli import main
+from fggrl.cli import console
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

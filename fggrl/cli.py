@@ -4,6 +4,7 @@ prints one line and exits non-zero, never a traceback."""
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import pkgutil
 import sys
@@ -20,6 +21,13 @@ def build_parser() -> argparse.ArgumentParser:
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         importlib.import_module(f"fggrl.commands.{info.name}").add_parsers(sub)
     return parser
+
+
+def console() -> None:
+    """The ``fggrl`` program: ``main``, then the process ends."""
+    code = main()
+    gc.freeze()  # spare the collector's last passes over the objects that are about to go (about 0.1 s)
+    sys.exit(code)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,4 +50,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

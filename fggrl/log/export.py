@@ -17,9 +17,12 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fggrl.log.errors import LogError
-from fggrl.log.reader import LogContents
+
+if TYPE_CHECKING:  # the reader loads the MCAP library; the command line needs only FORMATS
+    from fggrl.log.reader import LogContents
 
 FORMATS = ("csv", "jsonl", "parquet")
 _compact = json.JSONEncoder(separators=(",", ":")).encode

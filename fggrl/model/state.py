@@ -7,6 +7,7 @@ and tables over all 6**6 = 46,656 states can be indexed by it.
 from __future__ import annotations
 
 import re
+from itertools import product
 
 import numpy as np
 
@@ -22,9 +23,9 @@ INITIAL_STATE = (1, 1, 1, 1, 1, 1)  # the initialisation state P_i of section 5
 
 _WEIGHTS = tuple(LEG_STATES ** (LEGS - 1 - i) for i in range(LEGS))
 
-# DIGITS[code] -> the six leg-states of that code (row-major: leg 1 first)
-DIGITS = np.array(np.unravel_index(np.arange(N_STATES), (LEG_STATES,) * LEGS)).T.astype(np.int8)
-DIGIT_TUPLES: tuple[tuple[int, ...], ...] = tuple(map(tuple, DIGITS.tolist()))
+# DIGITS[code] -> the six leg-states of that code (row-major: leg 1 first); product() counts in that order
+DIGITS = np.ascontiguousarray(np.indices((LEG_STATES,) * LEGS, dtype=np.int8).reshape(LEGS, -1).T)
+DIGIT_TUPLES: tuple[tuple[int, ...], ...] = tuple(product(range(LEG_STATES), repeat=LEGS))
 
 
 def encode(legs) -> int:

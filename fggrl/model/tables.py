@@ -91,7 +91,7 @@ class Tables:
         key = tuple(sorted(deficient))
         if key not in self._deficient:
             m = self.margin if not key else margin_table(self.robot, key)
-            self._deficient[key] = (m, [None if np.isnan(x) else float(x) for x in m.tolist()])
+            self._deficient[key] = (m, [None if x != x else x for x in m.tolist()])  # NaN -> None
         return self._deficient[key]
 
 
