@@ -293,8 +293,7 @@ class _EpisodeAudit:
         if rec["epoch"] != epoch.name:
             bad("schedule", f"epoch {rec['epoch']!r}, the experiment says {epoch.name!r}")
         if self.v_cmd is None or self.prev["epoch"] != epoch.name:
-            if not (epoch.keep_speed_until_first_fall and not self.five and self.v_cmd is not None):
-                self.v_cmd = epoch.speed
+            self.v_cmd = epoch.speed_command(self.v_cmd, self.five)
         if rec["legs"] == "five" and not self.five:
             self.five, self.v_cmd = True, epoch.speed
         if vc != self.v_cmd:

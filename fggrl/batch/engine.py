@@ -44,8 +44,7 @@ def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, 
             break
         name = epoch.name
         margins = tables.margins_with_deficient(epoch.deficient_legs)[1]
-        if not (epoch.keep_speed_until_first_fall and not five and v_cmd is not None):
-            v_cmd = epoch.speed
+        v_cmd = epoch.speed_command(v_cmd, five)
         last = n_steps if epoch is exp.epochs[-1] else min(epoch.last_step, n_steps)
         for step in range(epoch.first_step, last + 1):
             attempts = falls = 0

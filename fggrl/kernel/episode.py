@@ -509,7 +509,7 @@ def run_episode(rng, EPOCHS, EPM, SIXM, GOOD, DIG, LEGOPT, TARGETS, NTARGETS, LI
         first, last_step, speed, keep = EPOCHS[e, 0], EPOCHS[e, 1], EPOCHS[e, 2], EPOCHS[e, 3]
         if first > n_steps:
             break
-        if not (keep and not five and v_cmd >= 0):
+        if not (keep and not five and v_cmd >= 0):  # fggrl.specs.experiment.Epoch.speed_command
             v_cmd = speed
         last = n_steps if e == n_epochs - 1 else min(last_step, n_steps)
         for step in range(first, last + 1):

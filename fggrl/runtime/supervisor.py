@@ -222,8 +222,7 @@ class Supervisor:
         epoch: Epoch = ev.kwargs["epoch"]
         self.ctx.epoch = epoch
         self.ctx.margins = self.tables.margins_with_deficient(epoch.deficient_legs)[1]
-        if not (epoch.keep_speed_until_first_fall and not self.ctx.five and self.ctx.v_cmd is not None):
-            self._command_speed(epoch.speed, f"epoch {epoch.name}")
+        self._command_speed(epoch.speed_command(self.ctx.v_cmd, self.ctx.five), f"epoch {epoch.name}")
 
     @SUPERVISOR.action
     def begin_step(self, ev) -> None:

@@ -65,6 +65,15 @@ class Epoch:
     def last_step(self) -> int:
         return self.first_step + self.steps - 1
 
+    def speed_command(self, current: int | None, five: bool) -> int:
+        """The speed commanded as this epoch begins: its own, unless it keeps the current speed until
+        the first fall while the robot still walks on six legs (section 6, epoch E of Table 1: "the
+        robot falls while walking with the speed of 3 units"). The compiled kernel restates this
+        (fggrl.kernel.episode.run_episode)."""
+        if self.keep_speed_until_first_fall and not five and current is not None:
+            return current
+        return self.speed
+
 
 @dataclass(frozen=True)
 class Experiment:
