@@ -105,6 +105,14 @@ def test_overlapping_seeds_are_refused(tmp_path):
         load_search(path)
 
 
+def test_a_search_name_is_a_folder_name_never_a_path(tmp_path):
+    path = tiny(tmp_path)
+    path.write_text(path.read_text().replace('name = "tiny"', 'name = "../../elsewhere"'))
+    with pytest.raises(SpecError, match="logs/searches/NAME") as exc:
+        load_search(path)
+    assert exc.value.key == "name"
+
+
 def test_scaled_rungs_end_at_the_given_episodes():
     assert scaled_rungs([100, 300, 1000], 30) == [3, 9, 30]
     r = scaled_rungs([100, 300, 1000], 2)

@@ -45,6 +45,15 @@ def test_sweep_file_errors_name_the_file_and_the_key(tmp_path, text, key, proble
     assert problem in str(exc.value) and "\n" not in str(exc.value)
 
 
+@pytest.mark.parametrize("name", ["../../outside", "/tmp/x", "a b", ""])
+def test_a_sweep_name_is_a_folder_name_never_a_path(tmp_path, name):
+    path = tmp_path / "s.toml"
+    path.write_text(f"name = {name!r}\n".replace("'", '"'))
+    with pytest.raises(SpecError) as exc:
+        load_sweep(path)
+    assert exc.value.key == "name" and "logs/sweeps/NAME" in str(exc.value)
+
+
 def test_the_command_line_prints_one_line_for_a_bad_sweep(tmp_path, capsys):
     path = write(tmp_path, '[[vary]]\nkey = "robot.legs.9.x_cm"\nvalues = [1.0]\n')
     assert main(["sweep", str(path), "--episodes", "1"]) == 2

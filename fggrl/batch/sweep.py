@@ -34,6 +34,7 @@ from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.episode import Setup
 from fggrl.errors import SpecError
 from fggrl.specs.paths import SPECS_DIR
+from fggrl.specs.experiment import check_name
 from fggrl.specs.schema import Field, ListOf, load
 
 SWEEP_SCHEMA = {
@@ -86,6 +87,7 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file: every key must name a spec value and every value must be valid."""
     path = Path(path)
     data = load(path, SWEEP_SCHEMA)
+    check_name(data["name"], path, "name", "the folder logs/sweeps/NAME")
     base = SpecBase(_resolve_experiment(data["experiment"], path))
     raw_points: list[tuple[str, dict, str, dict]] = []  # (name, overrides, where, where each key is)
     if data["baseline"]:

@@ -33,6 +33,7 @@ from fggrl.batch import runner
 from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.batch.sweep import _resolve_experiment
 from fggrl.errors import SpecError
+from fggrl.specs.experiment import check_name
 from fggrl.specs.learning import READING_SHORTHANDS
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -122,6 +123,7 @@ def load_search(path: str | Path, episodes: int | None = None) -> SearchSpec:
     """Read and check a search file: every key must name a spec value, every value must be valid."""
     path = Path(path)
     data = load(path, SEARCH_SCHEMA)
+    check_name(data["name"], path, "name", "the folder logs/searches/NAME, its study and trials")
     base = SpecBase(_resolve_experiment(data["experiment"], path))
     try:
         literal_setup = base.setup({})

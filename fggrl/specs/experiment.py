@@ -100,15 +100,17 @@ class Experiment:
         return tuple(e for e in self.epochs if e.success is not None)
 
 
+def check_name(value: str, path: Path, key: str, names: str) -> None:
+    """A name that becomes part of a file or folder name (``names`` says which): never a path."""
+    if not NAME.fullmatch(value):
+        raise SpecError(path, key, f"expected letters, digits, '-' and '_' (it names {names}), got {show(value)}")
+
+
 def check_consistency(data: dict, path: Path) -> None:
-    if not NAME.fullmatch(data["name"]):
-        raise SpecError(path, "name", f"expected letters, digits, '-' and '_' (it names the run's log), "
-                                      f"got {show(data['name'])}")
+    check_name(data["name"], path, "name", "the run's log")
     seen: set[str] = set()
     for i, e in enumerate(data["epochs"]):
-        if not NAME.fullmatch(e["name"]):
-            raise SpecError(path, f"epochs[{i}].name", f"expected letters, digits, '-' and '_' (a sweep key such as "
-                                                       f"experiment.epochs.E.speed names it), got {show(e['name'])}")
+        check_name(e["name"], path, f"epochs[{i}].name", "the epoch in a sweep key such as experiment.epochs.E.speed")
         if e["name"] in seen:
             raise SpecError(path, f"epochs[{i}].name", f"epoch name {e['name']!r} is used twice")
         seen.add(e["name"])
