@@ -23,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from revision import ROOT, export
 
 # Run in a child: argv = source folder, then a command line for fggrl (or --hold LOG).
 PROBE = """\
@@ -62,12 +62,6 @@ def measure(src: Path, argv: list[str], repeat: int) -> tuple[float, float, str]
     return statistics.median(walls), statistics.median(rss), f"  (exit {failed}!)" if failed else ""
 
 
-def export(rev: str, into: Path) -> Path:
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "fggrl"], check=True, capture_output=True)
-    subprocess.run(["tar", "-x", "-C", str(into)], input=archive.stdout, check=True)
-    return into
-
-
 def in_process(log: Path) -> str:
     from fggrl.audit.check import check_contents
     from fggrl.log.reader import read_log, stream_log
@@ -102,7 +96,7 @@ def main() -> None:
             print(f"log {name}: {log.stat().st_size:,} bytes")
         sources = {"now": ROOT}
         if args.against:
-            sources[args.against] = export(args.against, Path(tempfile.mkdtemp(dir=d)))
+            sources[args.against] = export(args.against, Path(tempfile.mkdtemp(dir=d)), "fggrl")
         rows = {}
         for label, src in sources.items():
             for what, argv in (("read_log (whole log held)", ["--hold"]), ("fggrl check", ["check"]),
