@@ -234,3 +234,71 @@ def test_virtual_robot_live_serves_its_scene(tmp_path):
     finally:
         proc.terminate()
         proc.wait(10)
+
+
+# --- the robot study, live ---------------------------------------------------------------------------
+
+def test_robot_study_live_shows_each_episode_and_its_scene():
+    """One MuJoCo episode (the smallest study) shown on a live view a real client subscribed to first."""
+    pytest.importorskip("mujoco")
+    from fggrl.physics.study import run_study
+
+    live = LiveView("127.0.0.1", 0, name="fggrl robot-study")
+    done = {}
+
+    def study():
+        try:
+            done["study"] = run_study(backend="mujoco", episodes=1, jobs=2, live=live)
+        except BaseException as e:  # reported by the test
+            done["error"] = e
+
+    worker = threading.Thread(target=study)
+
+    async def client():
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[SUBPROTOCOL],
+                                      close_timeout=0.5) as ws:
+            assert (await _until(ws, "serverInfo"))["name"] == "fggrl robot-study"
+            channels = {c["topic"]: c for c in (await _until(ws, "advertise"))["channels"]}
+            assert set(channels) == set(T.SCHEMAS)
+            ids = {T.SCENE: 1, T.STEP: 2}
+            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": k, "channelId": channels[topic]["id"]} for topic, k in ids.items()]}))
+            await _watched(live, T.SCENE)
+            await _watched(live, T.STEP)
+            worker.start()
+            got = {}
+            while len(got) < len(ids):
+                m = await asyncio.wait_for(ws.recv(), 30)
+                if isinstance(m, bytes):
+                    sub, ns, message = _frame(m)
+                    got.setdefault(sub, message)
+            return got
+
+    try:
+        got = asyncio.run(client())
+    finally:
+        if worker.is_alive() or not done:
+            worker.join(60)
+        live.close()
+    assert "error" not in done, done.get("error")
+    assert len(done["study"].episodes) == 1
+    jsonschema.validate(got[1], T.SCHEMAS[T.SCENE])
+    assert any(e["id"] == "robot" for e in got[1]["entities"])
+    jsonschema.validate(got[2], T.SCHEMAS[T.STEP])
+    assert got[2]["episode"] == 0
+
+
+def test_robot_study_live_on_a_port_in_use_does_not_start(capsys):
+    with _taken_port() as s:
+        code = main(["robot-study", "--episodes", "1", "--live", f"127.0.0.1:{s.getsockname()[1]}"])
+    out, err = capsys.readouterr()
+    err = err.strip().splitlines()
+    assert code != 0 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
+    assert out == ""  # no episode ran: no report
+
+
+def test_robot_study_live_says_where_to_connect(capsys):
+    assert main(["robot-study", "--backend", "sim", "--episodes", "1", "--json", "--live", "127.0.0.1:0"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["episodes"] == 1
+    assert len(err.strip().splitlines()) == 1 and err.startswith("live view: ws://127.0.0.1:")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 
+from fggrl.view import LIVE_ADDRESS
+
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("robot-study", help="section 7's robot study: five-legged episodes, perfect / acceptable / "
@@ -20,6 +22,10 @@ def add_parsers(sub) -> None:
                    help="override a spec value by dotted key, e.g. learning.readings.five_legged_reward=blended")
     p.add_argument("--jobs", "-j", type=int, default=None, help="processes (default: every CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
+    p.add_argument("--live", nargs="?", const=LIVE_ADDRESS, metavar="HOST:PORT",
+                   help="serve each episode's topics and 3D scene to Foxglove over WebSocket as it runs "
+                        f"(default {LIVE_ADDRESS}); the episodes then run one at a time, in this process "
+                        "(docs/viewing.md)")
     p.set_defaults(func=run)
 
 
@@ -39,16 +45,22 @@ def run(args) -> int:
 
     if args.episodes is not None and args.episodes < 1:
         raise UsageError(f"--episodes {args.episodes}: expected a positive number")
-    jobs = args.jobs or os.cpu_count() or 1
     from fggrl.batch.overrides import UnknownKey
     from fggrl.commands.montecarlo import parse_sets
+    from fggrl.view.live import open_live
 
+    overrides = parse_sets(args.set)
+    live = open_live(args.live, name="fggrl robot-study")  # a port in use: the study does not start
+    jobs = 1 if live is not None else args.jobs or os.cpu_count() or 1  # one robot drawn at a time
     try:
         study = run_study(args.study, backend=args.backend, seed=args.seed, episodes=args.episodes, jobs=jobs,
                           robot=args.robot, learning=args.learning, hardware=args.hardware,
-                          overrides=parse_sets(args.set))
+                          overrides=overrides, live=live)
     except UnknownKey as exc:
         raise UsageError(f"--set: {exc}") from None
+    finally:
+        if live is not None:
+            live.close()
     cats, n, paper = study.categories, len(study.episodes), study.spec.paper
     n_paper = sum(paper.values())
     success = cats["perfect"] + cats["acceptable"]

@@ -90,25 +90,6 @@ def _backend(args, setup, recorder):
                          dry_run=args.dry_run)
 
 
-def _live(address: str | None):
-    """The live view of ``--live``, or None. A port in use stops the run before it starts; other trouble is a
-    warning and the run goes on without it."""
-    if address is None:
-        return None
-    from fggrl.view.live import LiveError, LiveView, parse_address
-
-    host, port = parse_address(address)
-    try:
-        live = LiveView(host, port)
-    except LiveError as e:
-        if e.busy or "foxglove-sdk" in str(e):
-            raise
-        print(f"warning: {e}; running without the live view", file=sys.stderr)
-        return None
-    print(f"live view: {live.url} (Foxglove: Open connection, Foxglove WebSocket)", file=sys.stderr)
-    return live
-
-
 def _scene(args, setup, backend):
     """The 3D scene of the log (fggrl.view): every phase drawn for a robot in real time, every iteration else."""
     from fggrl.hardware import load_hardware
@@ -184,7 +165,9 @@ def _run(args, stops) -> int:
     backend = _backend(args, setup, recorder)
     recorder.clock = "wall" if backend.realtime else "logical"
     recorder.view = _scene(args, setup, backend)
-    live = _live(args.live)  # before the log: a port in use stops the run before it starts
+    from fggrl.view.live import open_live
+
+    live = open_live(args.live)  # before the log: a port in use stops the run before it starts
     with contextlib.ExitStack() as running:
         if live is not None:
             running.callback(live.close)

@@ -187,7 +187,8 @@ def _init(study_path: str | None, robot_path, learning_path, hardware_path, back
         from fggrl.physics.spec import load_physics
 
         physics = load_physics(hardware_path)
-    _WORKER.update(spec=spec, setups=setups, physics=physics, backend=backend)
+    _WORKER.update(spec=spec, setups=setups, physics=physics, backend=backend, hardware_path=hardware_path,
+                   live=None)
 
 
 def _episode(args) -> Episode:
@@ -197,20 +198,34 @@ def _episode(args) -> Episode:
     spec, w = _WORKER["spec"], _WORKER
     leg = spec.deficient_legs[index % len(spec.deficient_legs)]
     setup = w["setups"][leg]
+    recorder = _live_recorder(setup, w.get("live"), w["hardware_path"])
     if w["backend"] == "mujoco":
         from fggrl.backends.mujoco import MujocoBackend
 
-        inner: RobotBackend = MujocoBackend(setup.robot, *w["physics"], seed=seed)
+        inner: RobotBackend = MujocoBackend(setup.robot, *w["physics"], events=recorder, seed=seed)
     else:
         from fggrl.backends.sim import SimBackend
 
-        inner = SimBackend(setup.tables)
+        inner = SimBackend(setup.tables, events=recorder)
     robot = _Tally(inner)
-    records = run_episode(setup, seed, backend=robot, episode=index)
+    records = run_episode(setup, seed, backend=robot, episode=index, recorder=recorder)
     robot.close()
     category, learned = categorise(records, spec)
     return Episode(index, leg, category, learned, sum(r.falls for r in records),
                    sum(r.source == "reset" for r in records), dict(robot.attempts), dict(robot.falls))
+
+
+def _live_recorder(setup, live, hardware_path):
+    """With a live view (``fggrl robot-study --live``): a Recorder that shows the episode's events and its 3D
+    scene (fggrl.view.scene, the kinematics of the hardware spec) on ``live``, as ``fggrl run --live`` does;
+    there is no log. Without one, None."""
+    if live is None:
+        return None
+    from fggrl.hardware import load_hardware
+    from fggrl.runtime.recorder import Recorder
+    from fggrl.view import scene_builder
+
+    return Recorder(live, view=scene_builder(setup, load_hardware(hardware_path)))
 
 
 def border_states(episodes: list[Episode], margins_by_leg) -> list[dict]:
@@ -231,9 +246,11 @@ def border_states(episodes: list[Episode], margins_by_leg) -> list[dict]:
 
 
 def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: int = 1, episodes: int | None = None,
-              jobs: int = 1, robot=None, learning=None, hardware=None, overrides: dict | None = None) -> Study:
+              jobs: int = 1, robot=None, learning=None, hardware=None, overrides: dict | None = None,
+              live=None) -> Study:
     """``episodes`` (default: the study spec's) on ``backend``; ``overrides`` are dotted spec keys
-    (``learning.readings.five_legged_reward``) as ``fggrl montecarlo --set`` takes them."""
+    (``learning.readings.five_legged_reward``) as ``fggrl montecarlo --set`` takes them. With ``live``
+    (a fggrl.view.live.LiveView) the episodes run one at a time in this process, each shown on it."""
     import time
 
     from fggrl.model.geometry import state_margin
@@ -246,8 +263,12 @@ def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: i
     init = (spec_path_, robot, learning, hardware, backend, dict(overrides or {}))
     tasks = list(enumerate(seeds))
     _init(*init)  # here too: spec errors before any worker starts, and the robot of the border states
-    if jobs <= 1:
-        eps = [_episode(t) for t in tasks]
+    if live is not None or jobs <= 1:
+        _WORKER["live"] = live
+        try:
+            eps = [_episode(t) for t in tasks]
+        finally:
+            _WORKER["live"] = None
     else:
         with ProcessPoolExecutor(jobs, initializer=_init, initargs=init) as pool:
             eps = list(pool.map(_episode, tasks))

@@ -5,12 +5,14 @@ fggrl.log.topics (the log's JSON Schemas, JSON messages) at once, and hands a me
 only when a client is subscribed to its channel; otherwise it costs one check. The server queues
 messages per client and drops the oldest when a client does not keep up, so a slow or vanished
 client never holds the run back; what a client sends is the server's business, not the run's.
-``Mirror`` writes to the log and then to the live view.
+``Mirror`` writes to the log and then to the live view; ``open_live`` is the ``--live [HOST:PORT]`` of the
+commands (``fggrl run``, ``fggrl robot-study``).
 """
 
 from __future__ import annotations
 
 import json
+import sys
 
 from fggrl.errors import FggrlError, UsageError
 from fggrl.log.topics import SCHEMAS
@@ -41,6 +43,27 @@ def parse_address(text: str) -> tuple[str, int]:
     if not 0 <= n <= 65535:
         raise UsageError(f"--live {text}: expected HOST:PORT with a port 0..65535 (e.g. {LIVE_ADDRESS})")
     return host.strip("[]") or "127.0.0.1", n
+
+
+def open_live(address: str | None, name: str = "fggrl") -> LiveView | None:
+    """The live view of a command's ``--live [HOST:PORT]``, or None without it (``fggrl run``, ``fggrl robot-study``).
+
+    A port in use, or no foxglove-sdk, raises LiveError (one line: the command does not start); any
+    other trouble (an address not of this machine) is a one-line warning and the command goes on
+    without the live view. Where to connect is said on stderr.
+    """
+    if address is None:
+        return None
+    host, port = parse_address(address)
+    try:
+        live = LiveView(host, port, name=name)
+    except LiveError as e:
+        if e.busy or "foxglove-sdk" in str(e):
+            raise
+        print(f"warning: {e}; running without the live view", file=sys.stderr)
+        return None
+    print(f"live view: {live.url} (Foxglove: Open connection, Foxglove WebSocket)", file=sys.stderr)
+    return live
 
 
 class LiveView:
@@ -84,6 +107,10 @@ class LiveView:
         channel = self._channel(topic)
         if channel.has_sinks():
             channel.log((message if isinstance(message, str) else _encode(message)).encode(), log_time=ns)
+
+    def write(self, topic: str, message: dict, log_time_ns: int) -> None:
+        """The live view as a run's only writer (no log): the same as ``publish``."""
+        self.publish(topic, message, log_time_ns)
 
     def mirror(self, log) -> Mirror:
         """A writer that writes to ``log`` and shows each message here."""
