@@ -98,10 +98,13 @@ def test_every_message_of_a_run_validates_against_its_schema(run_log):
             continue
         validators[topic].validate(m)
         checked[topic] += 1
-        if topic in T.VIEW:  # the Foxglove times say the log time
+        if topic in T.VIEW:  # the Foxglove times say when: the log time, or the phase's within its step
             stamps = [m["timestamp"]] if topic == T.EVENTS else \
                 [e["timestamp"] for e in m.get("entities", m.get("transforms", []))]
-            assert stamps and max(s["sec"] * 10**9 + s["nsec"] for s in stamps) == ns
+            times = [s["sec"] * 10**9 + s["nsec"] for s in stamps]
+            assert times and all(ns // 10**9 * 10**9 <= t <= ns for t in times)
+            if topic != T.TF:
+                assert times[0] == ns  # the event, or the robot as the step leaves it
     assert set(checked) == set(run_log.schemas) and checked[T.SCENE] >= 70 and checked[T.EVENTS] >= 40
 
 
@@ -149,12 +152,23 @@ class Frames:
         return point
 
 
+def _in_time_order(run_log):
+    """The phases, falls and the transforms of /tf, each transform at its own time (a simulated run's /tf
+    comes at the end of its step, holding every phase of the step)."""
+    events = [(ns, 0, topic, m) for topic, ns, m in run_log.messages if topic in (T.PHASE, T.FALL)]
+    events += [(t["timestamp"]["sec"] * 10**9 + t["timestamp"]["nsec"], 1, T.TF, {"transforms": [t]})
+               for m in run_log.of(T.TF) for t in m["transforms"]]
+    events.sort(key=lambda e: e[:2])  # at one time: the phase, then its transforms
+    return [(topic, ns, m) for ns, _, topic, m in events]
+
+
 def test_feet_stand_where_the_hardware_spec_puts_them_and_stay_put_while_the_body_walks(run_log, setup):
     hw, robot, unit = load_hardware(), setup.robot, setup.robot.unit_cm / 100
     frames = Frames()
     checked = held = 0
     phase, phase_ns, before = None, None, None
-    for topic, ns, m in run_log.messages:
+    messages = _in_time_order(run_log)
+    for k, (topic, ns, m) in enumerate(messages):
         if topic == T.PHASE:
             phase, phase_ns = m, ns
         elif topic == T.FALL:
@@ -162,8 +176,8 @@ def test_feet_stand_where_the_hardware_spec_puts_them_and_stay_put_while_the_bod
         if topic != T.TF:
             continue
         frames.take(m)
-        if ns != phase_ns or phase["phase"] != "retract":
-            continue  # the /tf of a fall
+        if ns != phase_ns or phase["phase"] != "retract" or (k + 1 < len(messages) and messages[k + 1][1] == ns):
+            continue  # the /tf of a fall, or not yet every transform of the retraction
         body = frames.in_world("body")
         feet = {n: frames.in_world(f"leg{n}_foot") for n in range(1, 7)}
         for n, s in enumerate(phase["legs"], start=1):
@@ -212,9 +226,10 @@ def test_each_fall_leaves_a_marker_and_a_tilted_body(run_log):
     markers = [e for m in run_log.of(T.SCENE) for e in m["entities"] if e["id"].startswith("fall-")]
     assert len(falls) >= 5 and [e["id"] for e in markers] == [f"fall-{k}" for k in range(1, len(falls) + 1)]
     assert all(e["frame_id"] == "world" and e["cubes"][0]["pose"]["position"]["z"] < 0.01 for e in markers)
-    tilted = [m for m in run_log.of(T.TF)
-              if any(t["child_frame_id"] == "body" and t["rotation"]["w"] < 0.999 for t in m["transforms"])]
-    assert len(tilted) == len(falls)
+    fell_at = {ns for topic, ns, _ in run_log.messages if topic == T.FALL}
+    tilted = {t["timestamp"]["sec"] * 10**9 + t["timestamp"]["nsec"] for m in run_log.of(T.TF)
+              for t in m["transforms"] if t["child_frame_id"] == "body" and t["rotation"]["w"] < 0.999}
+    assert fell_at <= tilted and len(fell_at) == len(falls)  # the body lies tilted from each fall on
 
 
 def test_events_say_what_the_supervisor_did(run_log, setup):
@@ -241,6 +256,8 @@ def test_a_robot_the_hardware_cannot_reach_is_drawn_with_straight_legs(setup):
     builder = scene_builder(setup, short)
     out = builder(T.PHASE, {"episode": 0, "step": 1, "attempt": 1, "phase": "retract", "legs": [1, 2, 3, 4, 5, 0],
                             "margin": 5.0}, 10**9)
+    assert out == []  # a simulated run's scene goes out with the step's record, or the run's end
+    out = builder(T.RUN, {"event": "end", "detail": "test"}, 10**9 + 1)
     tf = next(m for t, m in out if t == T.TF)
     children = {t["child_frame_id"]: t["parent_frame_id"] for t in json.loads(tf)["transforms"]}
     assert children["leg1_foot"] == "leg1_coxa" and "leg1_femur" not in children

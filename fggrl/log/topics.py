@@ -214,11 +214,12 @@ VIEW_TOPICS: tuple[ViewTopic, ...] = (
         "`body` -> `legN_coxa` (N = 1..6): the hip, turned by the mount's yaw plus the coxa angle",
         "`legN_coxa` -> `legN_femur` -> `legN_tibia` -> `legN_foot`: the femur and tibia pitch, the foot",
         "a transform is sent when it changes, stamped with the time of its phase; every 50 steps all of them",
-        "a simulated run sends one message per iteration holding its three phases; a robot in real time one per "
-        "phase",
+        "a simulated run sends one message per step, logged with the step's /fggrl/step record, holding every "
+        "phase of every attempt of the step; a robot in real time one per phase",
     )),
-    ViewTopic(SCENE, fox.SCENE_UPDATE, "What the 3D panel draws, once per iteration (per phase for a robot in real "
-              "time), in metres.", (
+    ViewTopic(SCENE, fox.SCENE_UPDATE, "What the 3D panel draws, in metres: for a simulated run once per step, "
+              "with its /fggrl/step record (the robot as the step leaves it); for a robot in real time after each "
+              "phase and each fall.", (
         "entity `robot` (frame `body`): the legs as lines from hip to foot (green supporting, blue lifted, grey "
         "deficient), the support polygon on the ground through the supporting feet, the centre of gravity (a "
         "sphere) and the margin as text, green when stable and red below the minimum margin or after a fall",

@@ -39,11 +39,14 @@ class SceneBuilder:
     ``deficient_at(step)`` gives the legs that cannot support at a step (a simulated failure; empty
     for a real robot, which reports its own falls). Each phase's transforms that changed are stamped
     with the phase's time. With ``every_phase`` (a robot in real time, whose phases last a fraction of
-    a second) /tf and the scene go out at every phase; else (a logical clock puts an iteration's
-    phases nanoseconds apart) once per iteration, at the retraction, /tf holding the three phases.
-    Every ``REFRESH_STEPS`` steps the message holds every transform and the body, so that a viewer
-    that seeks or connects late has the whole robot within that many steps. After a fall both go out
-    at once, with a marker where the body fell.
+    a second) /tf and the scene go out at every phase, and at once after a fall. Else (a logical clock
+    puts a step's events, all its attempts' phases included, nanoseconds apart) they go out once per
+    step, with the step's record (/fggrl/step): /tf holds every phase of every attempt of the step, each
+    transform stamped with its phase's time, and the scene draws the robot as the step leaves it, with
+    a marker for each fall of the step (a give-up's last fall, which follows the step's record, goes
+    out at once). Every ``REFRESH_STEPS`` steps the message holds every transform
+    and the body, so that a viewer that seeks or connects late has the whole robot within that many
+    steps.
     """
 
     REFRESH_STEPS = 50
@@ -60,8 +63,11 @@ class SceneBuilder:
         self.falls = 0
         self._sent: dict[str, str] = {}  # child frame -> the transform tail last sent
         self._stamped: dict[str, int] = {}  # child frame -> the time it was last sent at
-        self._pending: list[str] = []  # transforms of this iteration's phases, not sent yet
+        self._pending: list[str] = []  # transforms of the phases not sent yet
         self._refreshed_at: int | None = None  # step of the last whole message
+        self._due: tuple[int, object] | None = None  # (step, margin) of the robot to draw at the step's end
+        self._markers: list[dict] = []  # falls of this step, not sent yet
+        self._step_logged: int | None = None  # the last step whose /fggrl/step record went by
         self._robot = lru_cache(maxsize=4096)(self._robot_tail)
         self._body = lru_cache(maxsize=4)(self._body_tail)
 
@@ -76,15 +82,24 @@ class SceneBuilder:
                 self.y += self.v * self.robot.unit_cm * CM
             self.legs = tuple(message["legs"])
             self._stamp(ns)
-            if retract or self.every_phase:
+            if self.every_phase:
                 out += self._send(ns, message["step"], message["margin"])
+            elif retract:
+                self._due = (message["step"], message["margin"])
         elif topic == T.FALL and self.legs is not None:
             self.fallen = True
             self.falls += 1
-            marker = M.entity(ns, "world", f"fall-{self.falls}", frame_locked=False,
-                              cubes=[M.cube((0, self.y, 0.002), (0.04, 0.04, 0.004), FALL)])
+            self._markers.append(M.entity(ns, "world", f"fall-{self.falls}", frame_locked=False,
+                                          cubes=[M.cube((0, self.y, 0.002), (0.04, 0.04, 0.004), FALL)]))
             self._stamp(ns)
-            out += self._send(ns, message["step"], message["margin"], [marker])
+            self._due = (message["step"], message["margin"])
+            if self.every_phase or message["step"] == self._step_logged:  # a give-up's fall follows its step
+                out += self._send(ns, *self._due)
+        elif topic in (T.STEP, T.RUN):  # the step is over (or the run, half-way)
+            if topic == T.STEP:
+                self._step_logged = message["step"]
+            if self._due is not None:
+                out += self._send(ns, *self._due)
         return out
 
     # --- drawing ---------------------------------------------------------------------------------
@@ -105,10 +120,12 @@ class SceneBuilder:
                 self._sent[child], self._stamped[child] = rest, ns
                 self._pending.append(M.stamped(ns, rest))
 
-    def _send(self, ns: int, step: int, margin, extra=()) -> list[tuple[str, Encoded]]:
+    def _send(self, ns: int, step: int, margin) -> list[tuple[str, Encoded]]:
         whole = self._refreshed_at is None or step - self._refreshed_at >= self.REFRESH_STEPS
         entities = [M.stamped(ns, self._robot(self.legs, self.deficient_at(step), self.fallen, margin))]
-        entities += [M.encode(e) for e in extra]
+        entities += [M.encode(e) for e in self._markers]
+        self._markers.clear()
+        self._due = None
         if whole:
             self._refreshed_at = step
             self._stamp(ns, whole=True)
