@@ -76,8 +76,8 @@ def main() -> int:
         return f"{100 * (a / b - 1):+.1f} %"
 
     print(f"scene, time: on vs off {pct(med['on'], med['off'])} (budget +30 %)")
-    print(f"scene, size: on vs off {pct(sizes['on'], sizes['off'])}, on vs before {pct(sizes['on'], sizes['before'])}"
-          f" (budget +50 %)")
+    print(f"scene, size: {sizes['off']:,.0f} bytes without the scene, {sizes['on']:,.0f} with it: "
+          f"on vs off {pct(sizes['on'], sizes['off'])} (budget +50 %); on vs before {pct(sizes['on'], sizes['before'])}")
     print(f"live view, no client: live vs on {pct(med['live'], med['on'])} (budget +10 %)")
     per_message, start_stop, messages = live_cost(setup, machines)
     print(f"live view, no client, measured alone: {per_message * 1e6:.2f} us per message x {messages:,} messages "
