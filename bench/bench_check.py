@@ -1,4 +1,4 @@
-"""Speed and memory of the evidence tools, `fggrl check` and `fggrl replay`, on a 500-step Table 1 log
+"""Speed and memory of the evidence tools, `fggrl check`, `fggrl replay` and `fggrl log export`, on a 500-step Table 1 log
 and on a long run's log (--steps, default 35,000: about 10 MB).
 
     .venv/bin/python bench/bench_check.py [--steps 35000] [--repeat 3] [--against REV]
@@ -42,6 +42,9 @@ else:
         code = e.code
 print("@@", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, time.perf_counter() - t, code, file=sys.stderr)
 """
+
+
+EXPORT = ["log", "export", "--topic", "/fggrl/step", "--format", "csv", "-o", "/dev/null"]  # then the log
 
 
 def measure(src: Path, argv: list[str], repeat: int) -> tuple[float, float, str]:
@@ -100,7 +103,7 @@ def main() -> None:
         rows = {}
         for label, src in sources.items():
             for what, argv in (("read_log (whole log held)", ["--hold"]), ("fggrl check", ["check"]),
-                               ("fggrl replay", ["replay"])):
+                               ("fggrl replay", ["replay"]), ("fggrl log export (step, csv)", EXPORT)):
                 rows[label, what] = [measure(src, [*argv, str(log)], args.repeat if i == 0 else 1)
                                      for i, log in enumerate(logs.values())]
         base = measure(ROOT, ["--version"], args.repeat)
@@ -111,7 +114,7 @@ def main() -> None:
             print(f"{label + ': ' + what:34}{w1:8.2f}s{r1:8.0f} MB{w2:10.2f}s{r2:8.0f} MB   x{r2 / r1:.2f}{e1 or e2}")
         if args.against:
             print(f"now / {args.against} on the {args.steps}-step log:")
-            for what in ("fggrl check", "fggrl replay"):
+            for what in ("fggrl check", "fggrl replay", "fggrl log export (step, csv)"):
                 (wn, rn, en), (wo, ro, eo) = rows["now", what][1], rows[args.against, what][1]
                 print(f"  {what:14} peak RSS x{rn / ro:.3f} ({rn:.0f} / {ro:.0f} MB), wall x{wn / wo:.2f} "
                       f"({wn:.1f} / {wo:.1f} s){en or eo}")

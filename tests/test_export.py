@@ -92,3 +92,37 @@ def test_bad_export_requests_are_one_line(log_path, capsys, args, code):
     assert main(["log", "export", str(log_path), *args]) == code
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in err[0]
+
+
+def test_a_topic_filter_decodes_only_that_topic_and_still_names_every_topic(log_path, monkeypatch):
+    from fggrl.log import reader
+
+    decoded = []
+    real = reader.json.loads
+    monkeypatch.setattr(reader.json, "loads", lambda data: decoded.append(1) or real(data))
+    whole = read_log(log_path)
+    n_all = len(decoded)
+    decoded.clear()
+    steps = read_log(log_path, topics={T.STEP})
+    assert {t for t, _, _ in steps.messages} == {T.STEP}
+    assert [m for _, _, m in steps.messages] == list(whole.of(T.STEP))
+    # decoded: each channel's schema, and the step messages; the other topics were framed, never decoded
+    assert len(decoded) == len(steps.schemas) + len(steps.messages) < n_all
+    assert steps.schemas.keys() == whole.schemas.keys() and steps.complete
+
+
+def test_export_of_one_topic_reads_past_a_broken_message_of_another(log_path, tmp_path):
+    """Only the exported topic is decoded: a message of another topic that is not JSON, which ends a
+    whole read there, does not cut the export short."""
+    from fggrl.log.writer import Encoded, LogWriter
+
+    log, bad = read_log(log_path), tmp_path / "bad.mcap"
+    with LogWriter(bad, metadata=log.metadata) as w:
+        for i, (t, ns, m) in enumerate(log.messages):
+            w.write(t, m, ns)
+            if i == 100:
+                w.write(T.LEG, Encoded("{not json"), ns)
+    assert not read_log(bad).complete  # read whole, the log stops at the broken message
+    out = tmp_path / "steps.csv"
+    assert main(["log", "export", str(bad), "--topic", T.STEP, "--format", "csv", "-o", str(out)]) == 0
+    assert len(list(csv.reader(out.open()))) == 1 + len(list(log.of(T.STEP)))

@@ -48,7 +48,7 @@ def _info(args) -> int:
 
 def _export(args) -> int:
     from fggrl.log.export import export, export_all, write_csv, write_jsonl
-    from fggrl.log.reader import read_log
+    from fggrl.log.reader import stream_log
 
     if args.all and not args.out:
         raise UsageError("--all writes one file per topic: give the folder with --out DIR")
@@ -56,20 +56,30 @@ def _export(args) -> int:
         raise UsageError("--out DIR goes with --all; for one topic use -o FILE")
     if args.format == "parquet" and args.topic and not args.output:
         raise UsageError("parquet is binary: give the file with -o FILE")
-    log = read_log(args.log)
-    if not log.complete:
-        print(f"warning: {log.path}: {log.recovered}", file=sys.stderr)
     if args.all:
-        for topic, path, n in export_all(log, args.format, args.out):
+        for topic, path, n in export_all(args.log, args.format, args.out):
             print(f"{n} rows of {topic} written to {path}", file=sys.stderr)
+        _warn_if_partial(stream_log(args.log, topics=()))
         return 0
+    log = stream_log(args.log, topics={args.topic})  # only this topic is decoded, and only it is held
     if args.output is None:
         try:
             (write_csv if args.format == "csv" else write_jsonl)(log, args.topic, sys.stdout)
             sys.stdout.flush()
         except BrokenPipeError:  # `... | head`: the reader has seen enough
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 0
+        _warn_if_partial(log)
         return 0
     n = export(log, args.topic, args.format, args.output)
     print(f"{n} rows of {args.topic} written to {args.output}", file=sys.stderr)
+    _warn_if_partial(log)
     return 0
+
+
+def _warn_if_partial(log) -> None:
+    """A warning on stderr when the log (a stream, read here to its end if need be) was only partly recovered."""
+    for _ in log.messages:
+        pass
+    if not log.complete:
+        print(f"warning: {log.path}: {log.recovered}", file=sys.stderr)

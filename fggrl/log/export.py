@@ -10,14 +10,18 @@ JSON Lines: one object per message, ``{"log_time_ns": ..., <the message's fields
 kept. Parquet (pyarrow, the ``parquet`` extra): the columns of the CSV, states and other arrays of
 numbers as lists, other nested values (the Foxglove topics) as compact JSON text. ``export_all``
 writes one file per topic, named after it: ``/fggrl/step`` -> ``fggrl_step.<format>``.
+
+CSV and JSON Lines are written as the log is read, and only the topic exported is decoded; Parquet
+holds that one topic. So memory stays flat in the log's length, whatever the format.
 """
 
 from __future__ import annotations
 
 import csv
 import json
+import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Iterator
 
 from fggrl.log.errors import LogError
 
@@ -28,30 +32,101 @@ FORMATS = ("csv", "jsonl", "parquet")
 _compact = json.JSONEncoder(separators=(",", ":")).encode
 
 
-def messages_of(log: LogContents, topic: str) -> list[tuple[int, dict]]:
-    """(log_time_ns, message) of ``topic``; a LogError naming the topics there are when it has none."""
+def rows_of(log: LogContents, topic: str) -> Iterator[tuple[int, dict]]:
+    """(log_time_ns, message) of ``topic``, as they are read; at the end a LogError naming the topics
+    there are when the log has no ``topic``. ``log`` may be a stream (fggrl.log.reader.stream_log,
+    best with ``topics={topic}``): nothing of it is held."""
+    for t, ns, m in log.messages:
+        if t == topic:
+            yield ns, m
     if topic not in log.schemas:
         raise LogError(f"{log.path} has no topic {topic} (it has {', '.join(sorted(log.schemas)) or 'none'})")
-    return [(ns, m) for t, ns, m in log.messages if t == topic]
 
 
-def columns_of(log: LogContents, topic: str, rows) -> list[str]:
-    """The schema's fields in order, then any other field the messages have."""
-    columns = list(log.schemas[topic].get("properties", {}))
-    return columns + [k for k in dict.fromkeys(k for _, m in rows for k in m) if k not in columns]
+def messages_of(log: LogContents, topic: str) -> list[tuple[int, dict]]:
+    """The same, as a list."""
+    return list(rows_of(log, topic))
+
+
+def columns_of(log: LogContents, topic: str) -> list[str]:
+    """The schema's fields, in its order."""
+    return list(log.schemas[topic].get("properties", {}))
+
+
+class _Unnamed:
+    """Fields of a topic's messages that its schema does not name (a log not written by fggrl): counted, and
+    said in one warning, since a CSV or Parquet column is fixed before the rows (JSON Lines keeps them)."""
+
+    def __init__(self, topic: str, columns: list[str]):
+        self.topic, self.columns, self.fields, self.messages = topic, set(columns), {}, 0
+
+    def see(self, message: dict) -> None:
+        if message.keys() - self.columns:
+            self.messages += 1
+            self.fields.update(dict.fromkeys(k for k in message if k not in self.columns))
+
+    def warn(self) -> None:
+        if self.messages:
+            print(f"warning: {self.messages} messages of {self.topic} have fields its schema does not name "
+                  f"({', '.join(list(self.fields)[:5])}): left out; --format jsonl keeps them", file=sys.stderr)
 
 
 def _numbers(value) -> bool:
     return isinstance(value, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value)
 
 
+class _CsvRows:
+    """One topic as CSV, a row at a time: ``log_time_ns``, then the schema's fields."""
+
+    def __init__(self, log: LogContents, topic: str, out_stream):
+        self.out, self.columns = csv.writer(out_stream, lineterminator="\n"), columns_of(log, topic)
+        self.unnamed, self.n = _Unnamed(topic, self.columns), 0
+        self.out.writerow(["log_time_ns", *self.columns])
+
+    def add(self, ns: int, m: dict) -> None:
+        self.unnamed.see(m)
+        self.out.writerow([ns, *(_cell(m.get(c)) for c in self.columns)])
+        self.n += 1
+
+    def close(self) -> int:
+        self.unnamed.warn()
+        return self.n
+
+
+class _JsonlRows:
+    """One topic as JSON Lines, a row at a time: each message whole, with its log time."""
+
+    def __init__(self, log: LogContents, topic: str, out_stream):
+        self.out, self.n = out_stream, 0
+
+    def add(self, ns: int, m: dict) -> None:
+        self.out.write(_compact({"log_time_ns": ns, **m}) + "\n")
+        self.n += 1
+
+    def close(self) -> int:
+        return self.n
+
+
+_ROWS = {"csv": _CsvRows, "jsonl": _JsonlRows}
+
+
+def _write(fmt: str, log: LogContents, topic: str, out_stream) -> int:
+    rows = None
+    for ns, m in rows_of(log, topic):
+        if rows is None:  # the topic's channel, and so its schema, comes before its first message
+            rows = _ROWS[fmt](log, topic, out_stream)
+        rows.add(ns, m)
+    return (rows or _ROWS[fmt](log, topic, out_stream)).close()  # a topic with no message: its header alone
+
+
 def write_csv(log: LogContents, topic: str, out_stream) -> int:
-    rows = messages_of(log, topic)
-    columns = columns_of(log, topic, rows)
-    out = csv.writer(out_stream, lineterminator="\n")
-    out.writerow(["log_time_ns", *columns])
-    out.writerows([ns, *(_cell(m.get(c)) for c in columns)] for ns, m in rows)
-    return len(rows)
+    """``topic`` as CSV, written as the log is read; the number of rows."""
+    return _write("csv", log, topic, out_stream)
+
+
+def write_jsonl(log: LogContents, topic: str, out_stream) -> int:
+    """``topic`` as JSON Lines, written as the log is read; the number of rows."""
+    return _write("jsonl", log, topic, out_stream)
 
 
 def _cell(value) -> str:
@@ -66,21 +141,17 @@ def _cell(value) -> str:
     return str(value)
 
 
-def write_jsonl(log: LogContents, topic: str, out_stream) -> int:
-    rows = messages_of(log, topic)
-    for ns, m in rows:
-        out_stream.write(_compact({"log_time_ns": ns, **m}) + "\n")
-    return len(rows)
-
-
 def write_parquet(log: LogContents, topic: str, path) -> int:
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
         raise LogError("parquet export needs pyarrow: pip install 'fggrl[parquet]'") from None
-    rows = messages_of(log, topic)
-    columns = columns_of(log, topic, rows)
+    rows = messages_of(log, topic)  # a Parquet file is written whole: this topic's rows are held
+    columns = columns_of(log, topic)
+    unnamed = _Unnamed(topic, columns)
+    for _, m in rows:
+        unnamed.see(m)
     table = {"log_time_ns": pa.array([ns for ns, _ in rows], pa.int64())}
     try:
         for c in columns:
@@ -91,6 +162,7 @@ def write_parquet(log: LogContents, topic: str, path) -> int:
         pq.write_table(pa.table(table), str(path))
     except OSError as e:
         raise LogError(f"cannot write {path}: {e}") from None
+    unnamed.warn()
     return len(rows)
 
 
@@ -115,12 +187,42 @@ def file_name(topic: str, fmt: str) -> str:
     return topic.strip("/").replace("/", "_") + "." + fmt
 
 
-def export_all(log: LogContents, fmt: str, folder) -> list[tuple[str, Path, int]]:
-    """Every topic of the log into ``folder`` (created if need be): (topic, file, rows) for each."""
+def export_all(path, fmt: str, folder) -> list[tuple[str, Path, int]]:
+    """Every topic of the log at ``path`` into ``folder`` (created if need be): (topic, file, rows) for
+    each. CSV and JSON Lines are written in one pass over the log, every topic's file open at once;
+    Parquet one topic at a time, each on its own pass. Memory never holds the whole log."""
+    from fggrl.log.reader import stream_log
+
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise LogError(f"cannot create {folder}: {e.strerror or e}") from None
-    return [(t, folder / file_name(t, fmt), export(log, t, fmt, folder / file_name(t, fmt)))
-            for t in sorted(log.schemas)]
+    if fmt == "parquet":
+        survey = stream_log(path, topics=())
+        for _ in survey.messages:  # decodes nothing: the channels name the topics
+            pass
+        return [(t, folder / file_name(t, fmt), export(stream_log(path, topics={t}), t, fmt, folder / file_name(t, fmt)))
+                for t in sorted(survey.schemas)]
+    log, files, rows = stream_log(path), {}, {}
+
+    def open_rows(topic: str):
+        where = folder / file_name(topic, fmt)
+        try:
+            files[topic] = open(where, "w", newline="", encoding="utf-8")
+        except OSError as e:
+            raise LogError(f"cannot write {where}: {e.strerror or e}") from None
+        rows[topic] = _ROWS[fmt](log, topic, files[topic])
+        return rows[topic]
+
+    try:
+        for t, ns, m in log.messages:
+            (rows.get(t) or open_rows(t)).add(ns, m)
+        for t in sorted(set(log.schemas) - set(rows)):  # topics with no message: their header alone
+            open_rows(t)
+        return [(t, folder / file_name(t, fmt), rows[t].close()) for t in sorted(rows)]
+    except OSError as e:
+        raise LogError(f"cannot write into {folder}: {e.strerror or e}") from None
+    finally:
+        for f in files.values():
+            f.close()

@@ -80,4 +80,4 @@ def format_info(d: dict) -> str:
 
 def export_csv(path, topic: str, out_stream) -> int:
     """Write the messages of ``topic`` in the log at ``path`` as CSV; returns the number of rows."""
-    return write_csv(read_log(path), topic, out_stream)
+    return write_csv(read_log(path, topics={topic}), topic, out_stream)

@@ -20,7 +20,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from io import BytesIO
 from pathlib import Path
-from typing import Iterable, Iterator, NamedTuple
+from typing import Collection, Iterable, Iterator, NamedTuple
 
 from mcap.opcode import Opcode
 from mcap.records import Attachment as _McapAttachment
@@ -77,16 +77,19 @@ class _Stop(Exception):
         self.kind, self.pos, self.reason = kind, pos, reason
 
 
-def read_log(path) -> LogContents:
-    """Read the log at ``path``; raise LogError if nothing of it can be read as an fggrl log."""
-    contents = stream_log(path)
+def read_log(path, topics: Collection[str] | None = None) -> LogContents:
+    """Read the log at ``path``; raise LogError if nothing of it can be read as an fggrl log.
+
+    With ``topics``, ``messages`` holds only theirs: the others are framed and skipped, never decoded
+    (``schemas`` still names every topic of the log)."""
+    contents = stream_log(path, topics)
     contents.messages = list(contents.messages)
     return contents
 
 
-def stream_log(path) -> LogContents:
+def stream_log(path, topics: Collection[str] | None = None) -> LogContents:
     """Like read_log, with ``messages`` an iterator that reads the file as it goes."""
-    reader = _Reader(Path(path))
+    reader = _Reader(Path(path), None if topics is None else frozenset(topics))
     try:
         messages = reader.messages()
         head = deque()
@@ -139,8 +142,8 @@ def _open(path: Path):
 
 
 class _Reader:
-    def __init__(self, path: Path):
-        self.path = path
+    def __init__(self, path: Path, topics: frozenset[str] | None = None):
+        self.path, self.topics = path, topics  # the topics to decode (None: all)
         self.file, self.size = _open(path)
         self.out = LogContents(str(path), self.size)
         self.schema_records: dict[int, Schema] = {}
@@ -148,7 +151,7 @@ class _Reader:
         self.has_metadata = False
         self.data_end: int | None = None  # offset of the DataEnd record
         self.counted: int | None = None  # message count in the summary's statistics
-        self.read_count = 0  # messages yielded
+        self.read_count = 0  # messages read (yielded, or skipped as not of ``topics``)
         self.notes: list[str] = []
 
     def close(self) -> None:
@@ -291,7 +294,8 @@ class _Reader:
                 raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} holds a record that overruns it")
             if opcode == Opcode.MESSAGE:
                 channel_id, _, log_time, _ = struct.unpack_from("<HIQQ", data, start)
-                yield self._message(channel_id, log_time, data[start + 22:end], pos)
+                if self._wanted(channel_id, pos):
+                    yield self._message(channel_id, log_time, data[start + 22:end], pos)
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 kind = Schema if opcode == Opcode.SCHEMA else Channel
                 try:
@@ -309,8 +313,18 @@ class _Reader:
         elif isinstance(record, Channel):
             self.channels[record.id] = record.topic
             self.out.schemas[record.topic] = self._channel_schema(record)
-        elif isinstance(record, Message):
+        elif isinstance(record, Message) and self._wanted(record.channel_id, pos):
             yield self._message(record.channel_id, record.log_time, record.data, pos)
+
+    def _wanted(self, channel_id: int, pos: int) -> bool:
+        """Whether a message on ``channel_id`` is to be decoded; a message on no known channel is damage."""
+        topic = self.channels.get(channel_id)
+        if topic is None:
+            raise _Stop("damaged", pos, f"a message at {self._at(pos)} is on unknown channel {channel_id}")
+        if self.topics is None or topic in self.topics:
+            return True
+        self.read_count += 1
+        return False
 
     def _message(self, channel_id: int, log_time: int, data: bytes, pos: int) -> tuple[str, int, dict]:
         topic = self.channels.get(channel_id)
