@@ -125,16 +125,15 @@ class KernelSetup:
         self.pi = pi
         self.criteria = np.array([_criterion(e, r) for e in exp.criteria], dtype=np.int64).reshape(-1, j.C_MODE + 1)
         self.criteria_margin = np.array([e.success.margin_cm or 0.0 for e in exp.criteria], dtype=np.float64)
-        self._criteria_names = [e.name for e in exp.criteria]
+        self._criteria = [(e.name, e.success.kind == "margin-above") for e in exp.criteria]  # (name, by margin)
         self._capacity, self._history = n_steps + 2, L.history
-        self._n_criteria = len(exp.criteria)
         self._local = threading.local()  # one workspace per thread (a Dask worker runs chunks in threads)
 
     @property
     def work(self) -> "Workspace":
         w = getattr(self._local, "work", None)
         if w is None:
-            w = self._local.work = Workspace(self._capacity, self._history, self._n_criteria)
+            w = self._local.work = Workspace(self._capacity, self._history, len(self._criteria))
         return w
 
     def run(self, seed) -> tuple[int, np.ndarray, np.ndarray]:
@@ -176,9 +175,9 @@ class KernelSetup:
         w = self.work
         j.summarize(R, RF, n, self.criteria, self.criteria_margin, w.O, w.OF)
         success, tail_margin, five = {}, {}, {}
-        for e, name, o, m in zip(self.setup.experiment.criteria, self._criteria_names, w.O.tolist(), w.OF.tolist()):
+        for (name, by_margin), o, m in zip(self._criteria, w.O.tolist(), w.OF.tolist()):
             success[name] = bool(o[j.O_SUCCESS])
-            if e.success.kind == "margin-above":
+            if by_margin:
                 tail_margin[name] = None if m != m else m
                 continue
             cycle = None

@@ -57,9 +57,10 @@ def _export(args) -> int:
     if args.format == "parquet" and args.topic and not args.output:
         raise UsageError("parquet is binary: give the file with -o FILE")
     if args.all:
-        for topic, path, n in export_all(args.log, args.format, args.out):
+        written, log = export_all(args.log, args.format, args.out)
+        for topic, path, n in written:
             print(f"{n} rows of {topic} written to {path}", file=sys.stderr)
-        _warn_if_partial(stream_log(args.log, topics=()))
+        _warn_if_partial(log)
         return 0
     log = stream_log(args.log, topics={args.topic})  # only this topic is decoded, and only it is held
     if args.output is None:

@@ -187,10 +187,11 @@ def file_name(topic: str, fmt: str) -> str:
     return topic.strip("/").replace("/", "_") + "." + fmt
 
 
-def export_all(path, fmt: str, folder) -> list[tuple[str, Path, int]]:
+def export_all(path, fmt: str, folder) -> tuple[list[tuple[str, Path, int]], LogContents]:
     """Every topic of the log at ``path`` into ``folder`` (created if need be): (topic, file, rows) for
-    each. CSV and JSON Lines are written in one pass over the log, every topic's file open at once;
-    Parquet one topic at a time, each on its own pass. Memory never holds the whole log."""
+    each, and the log as read (``complete`` and ``recovered`` say what was lost). CSV and JSON Lines
+    are written in one pass over the log, every topic's file open at once; Parquet one topic at a
+    time, each on its own pass. Memory never holds the whole log."""
     from fggrl.log.reader import stream_log
 
     folder = Path(folder)
@@ -203,7 +204,7 @@ def export_all(path, fmt: str, folder) -> list[tuple[str, Path, int]]:
         for _ in survey.messages:  # decodes nothing: the channels name the topics
             pass
         return [(t, folder / file_name(t, fmt), export(stream_log(path, topics={t}), t, fmt, folder / file_name(t, fmt)))
-                for t in sorted(survey.schemas)]
+                for t in sorted(survey.schemas)], survey
     log, files, rows = stream_log(path), {}, {}
 
     def open_rows(topic: str):
@@ -220,7 +221,7 @@ def export_all(path, fmt: str, folder) -> list[tuple[str, Path, int]]:
             (rows.get(t) or open_rows(t)).add(ns, m)
         for t in sorted(set(log.schemas) - set(rows)):  # topics with no message: their header alone
             open_rows(t)
-        return [(t, folder / file_name(t, fmt), rows[t].close()) for t in sorted(rows)]
+        return [(t, folder / file_name(t, fmt), rows[t].close()) for t in sorted(rows)], log
     except OSError as e:
         raise LogError(f"cannot write into {folder}: {e.strerror or e}") from None
     finally:

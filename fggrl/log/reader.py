@@ -294,8 +294,9 @@ class _Reader:
                 raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} holds a record that overruns it")
             if opcode == Opcode.MESSAGE:
                 channel_id, _, log_time, _ = struct.unpack_from("<HIQQ", data, start)
-                if self._wanted(channel_id, pos):
-                    yield self._message(channel_id, log_time, data[start + 22:end], pos)
+                topic = self._wanted(channel_id, pos)
+                if topic is not None:
+                    yield self._message(topic, log_time, data[start + 22:end], pos)
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 kind = Schema if opcode == Opcode.SCHEMA else Channel
                 try:
@@ -313,23 +314,23 @@ class _Reader:
         elif isinstance(record, Channel):
             self.channels[record.id] = record.topic
             self.out.schemas[record.topic] = self._channel_schema(record)
-        elif isinstance(record, Message) and self._wanted(record.channel_id, pos):
-            yield self._message(record.channel_id, record.log_time, record.data, pos)
+        elif isinstance(record, Message):
+            topic = self._wanted(record.channel_id, pos)
+            if topic is not None:
+                yield self._message(topic, record.log_time, record.data, pos)
 
-    def _wanted(self, channel_id: int, pos: int) -> bool:
-        """Whether a message on ``channel_id`` is to be decoded; a message on no known channel is damage."""
+    def _wanted(self, channel_id: int, pos: int) -> str | None:
+        """The topic of a message on ``channel_id`` when it is to be decoded, else None (counted as read);
+        a message on no known channel is damage."""
         topic = self.channels.get(channel_id)
         if topic is None:
             raise _Stop("damaged", pos, f"a message at {self._at(pos)} is on unknown channel {channel_id}")
         if self.topics is None or topic in self.topics:
-            return True
+            return topic
         self.read_count += 1
-        return False
+        return None
 
-    def _message(self, channel_id: int, log_time: int, data: bytes, pos: int) -> tuple[str, int, dict]:
-        topic = self.channels.get(channel_id)
-        if topic is None:
-            raise _Stop("damaged", pos, f"a message at {self._at(pos)} is on unknown channel {channel_id}")
+    def _message(self, topic: str, log_time: int, data: bytes, pos: int) -> tuple[str, int, dict]:
         try:
             message = json.loads(data)
         except (ValueError, RecursionError):
