@@ -33,6 +33,7 @@ def console() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    commands.invocation[:] = sys.argv[1:] if argv is None else argv  # cited by every figure it writes
     try:
         return int(args.func(args) or 0)
     except FggrlError as exc:

@@ -16,6 +16,7 @@ from fggrl.model.tables import SuccessorSets, Tables, build_tables
 from fggrl.specs.experiment import Epoch, Experiment, load_experiment, resolve
 from fggrl.specs.learning import FiveLeggedSuccess, Learning, SuccessMargin, load_learning
 from fggrl.specs.robot import load_robot
+from fggrl.specs.paths import user_path
 
 SOURCES = ("memorized-transition", "memorized-state", "fsg", "reset")
 
@@ -66,8 +67,8 @@ class Setup:
     def load(cls, experiment: str | Path | None = None, robot: str | Path | None = None,
              learning: str | Path | None = None) -> "Setup":
         exp = load_experiment(experiment)
-        robot_path = Path(robot) if robot else resolve(exp, exp.robot_path)
-        learning_path = Path(learning) if learning else resolve(exp, exp.learning_path)
+        robot_path = user_path(robot) if robot else resolve(exp, exp.robot_path)
+        learning_path = user_path(learning) if learning else resolve(exp, exp.learning_path)
         return cls(load_robot(robot_path), load_learning(learning_path), exp,
                    {"experiment": exp.source, "robot": str(robot_path), "learning": str(learning_path)})
 

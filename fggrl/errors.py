@@ -1,4 +1,9 @@
-"""User-facing errors: each carries one line that the command line prints instead of a traceback."""
+"""User-facing errors: each carries one line that the command line prints instead of a traceback.
+
+Every error of the project survives a process boundary (a worker of a process pool pickles what it
+raises, the parent unpickles it): ``Portable`` rebuilds the exception from its message and attributes,
+whatever its ``__init__`` takes, instead of calling ``__init__`` again with the message alone.
+"""
 
 
 def one_line(text) -> str:
@@ -6,7 +11,21 @@ def one_line(text) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
 
 
-class FggrlError(Exception):
+def _rebuilt(cls, args: tuple, state: dict):
+    error = cls.__new__(cls)
+    BaseException.__init__(error, *args)
+    error.__dict__.update(state)
+    return error
+
+
+class Portable:
+    """Mixin for an exception class: pickles as its message and attributes, never through ``__init__``."""
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
+
+
+class FggrlError(Portable, Exception):
     """An error a user can act on. ``exit_code`` is what the command line exits with."""
 
     exit_code = 1

@@ -22,9 +22,10 @@ MEMORIZED = ("memorized-transition", "memorized-state")
 def fig4(records: list[StepRecord], epochs, path: Path | str, title: str = "",
          min_margin_cm: float | None = None) -> Path:
     """Write the figure of ``records`` to ``path`` (PNG); ``epochs`` mark the epoch boundaries."""
-    path = Path(path)
-    fig4_figure(records, epochs, title, min_margin_cm).savefig(path, dpi=100)
-    return path
+    from fggrl.figures import save_png
+
+    fig = fig4_figure(records, epochs, title, min_margin_cm)
+    return save_png(fig, path, fig.get_suptitle(), dpi=100)
 
 
 def fig4_figure(records: list[StepRecord], epochs, title: str = "", min_margin_cm: float | None = None):
@@ -36,12 +37,12 @@ def fig4_figure(records: list[StepRecord], epochs, title: str = "", min_margin_c
     used = [1.0 if r.source in MEMORIZED else 0.0 for r in records]
     margins = [r.margin for r in records]
     panels = [
-        ("(a) reward", [r.reward for r in records]),
+        ("(a) reward (Eq. 5)", [r.reward for r in records]),
         (f"(b) avg reward, last {WINDOW}", rolling_mean([r.reward for r in records])),
         ("(c) margin (cm)", margins),
         (f"(d) avg margin, last {WINDOW} (cm)", rolling_mean(margins)),
-        ("(e) memorized states", [r.memorized_states for r in records]),
-        (f"(f) avg utilization, last {WINDOW}", rolling_mean(used)),
+        ("(e) memorized states (count)", [r.memorized_states for r in records]),
+        (f"(f) avg utilization, last {WINDOW} (fraction)", rolling_mean(used)),
         ("(g) speed (units/iteration)", [r.v_used for r in records]),
     ]
     first, last = (steps[0], steps[-1]) if steps else (1, 1)
@@ -67,9 +68,8 @@ def fig4_figure(records: list[StepRecord], epochs, title: str = "", min_margin_c
         lo, hi = max(e.first_step, first), min(e.last_step, last)
         axes[0].text((lo + hi) / 2, 1.02, e.name, transform=axes[0].get_xaxis_transform(), ha="center", fontsize=8)
     axes[-1].set_xlim(first - 0.5, last + 0.5)
-    axes[-1].set_xlabel("step")
-    if title:
-        fig.suptitle(title, fontsize=9)
+    axes[-1].set_xlabel("step (one iteration of the robot, section 5)")
+    fig.suptitle(f"One episode, as the paper's Fig. 4{': ' + title if title else ''}", fontsize=9)
     return fig
 
 

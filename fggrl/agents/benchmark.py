@@ -209,11 +209,13 @@ def plot(b: Benchmark, path) -> None:
             ax.plot(np.arange(len(smooth)) + window, smooth, label=a)
         ax.axhline(t.optimum_mean, color="k", ls="--", lw=1, label="optimum (mean margin)")
         ax.axhline(t.optimum_min, color="k", ls=":", lw=1, label="optimum (min margin)")
-        ax.set_title(f"{t.name}: mean margin over {b.seeds} seeds")
-        ax.set_xlabel("step")
+        ax.set_title(f"{t.name}: mean margin over {b.seeds} seeds", fontsize=10)
+        ax.set_xlabel("step (robot iterations)")
         ax.set_ylabel(f"margin (cm), {window}-step mean; a reset counts 0")
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+        ax.legend(fontsize=8, title="agent", title_fontsize=8)
+    from fggrl.figures import save_png
+
+    fig.tight_layout(rect=(0, 0.03, 1, 0.94))
+    save_png(fig, path, f"agents against the exact optimum: {b.steps} steps per run", dpi=110)
     plt.close(fig)
 

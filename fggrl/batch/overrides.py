@@ -15,7 +15,7 @@ from fggrl.episode import Setup
 from fggrl.specs import experiment as exp_spec
 from fggrl.specs import learning as learning_spec
 from fggrl.specs import robot as robot_spec
-from fggrl.specs.paths import spec_path
+from fggrl.specs.paths import spec_path, user_path
 from fggrl.specs.schema import ListOf, read_toml, validate_table
 
 SPECS = {  # kind -> (schema, cross-field check, builder)
@@ -118,7 +118,7 @@ class SpecBase:
         paths = {"experiment": str(self.paths["experiment"])}
         built = {}
         for kind, named in (("robot", experiment.robot_path), ("learning", experiment.learning_path)):
-            path = Path(self.fixed[kind]) if self.fixed[kind] else exp_spec.resolve(experiment, named)
+            path = user_path(self.fixed[kind]) if self.fixed[kind] else exp_spec.resolve(experiment, named)
             built[kind] = self._build(kind, path, by_kind)
             paths[kind] = str(path)
         return Setup(built["robot"], built["learning"], experiment, paths)
@@ -132,7 +132,7 @@ class SpecBase:
         else:
             experiment = self._build("experiment", self.paths["experiment"], {})
             named = experiment.robot_path if kind == "robot" else experiment.learning_path
-            path = Path(self.fixed[kind]) if self.fixed[kind] else exp_spec.resolve(experiment, named)
+            path = user_path(self.fixed[kind]) if self.fixed[kind] else exp_spec.resolve(experiment, named)
         assign(self.raw(path), schema, parts, None, kind)
 
 

@@ -33,7 +33,7 @@ from fggrl.batch.montecarlo import MonteCarlo
 from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.episode import Setup
 from fggrl.errors import SpecError
-from fggrl.specs.paths import SPECS_DIR
+from fggrl.specs.paths import SPECS_DIR, user_path
 from fggrl.specs.experiment import check_name
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -85,7 +85,7 @@ def _resolve_experiment(name: str | None, sweep_path: Path) -> Path | None:
 
 def load_sweep(path: str | Path) -> Sweep:
     """Read and check a sweep file: every key must name a spec value and every value must be valid."""
-    path = Path(path)
+    path = user_path(path)
     data = load(path, SWEEP_SCHEMA)
     check_name(data["name"], path, "name", "the folder logs/sweeps/NAME")
     base = SpecBase(_resolve_experiment(data["experiment"], path))

@@ -45,10 +45,17 @@ def run_agents(args) -> int:
 
     from fggrl.agents.benchmark import format_report, plot, run_benchmark
 
+    from fggrl.specs.learning import load_learning
+    from fggrl.specs.paths import output_file, user_path
+
     agents = tuple(a.strip() for a in args.agents.split(",") if a.strip())
-    b = run_benchmark(agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, args.learning)
-    if args.plot:
-        plot(b, args.plot)
+    out = output_file(args.plot, "--plot") if args.plot else None  # before the benchmark, not after
+    learning = str(user_path(args.learning)) if args.learning else None
+    if learning:
+        load_learning(learning)  # a missing or malformed spec stops here, before any worker starts
+    b = run_benchmark(agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, learning)
+    if out is not None:
+        plot(b, out)
     print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))
     return 0
 

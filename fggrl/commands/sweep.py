@@ -33,7 +33,8 @@ def run(args) -> int:
     table = rows(sweep, results)
     names = results[0].names
     write_csv(table, out / "sweep.csv")
-    plots.sweep_plot(table, names, results[0].paper_rates(), out / "sweep.png")
+    plots.sweep_plot(table, names, results[0].paper_rates(), out / "sweep.png",
+                     f"sweep {sweep.name}: success per point, {results[0].episodes} episodes each")
     print(format_table(sweep, table, names))
     print(f"\nwrote {out / 'sweep.csv'}, {out / 'sweep.png'} and {out / 'rows.jsonl'} (each point's row as it "
           f"finished; {results[0].seconds:.1f} s)")

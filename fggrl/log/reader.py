@@ -30,6 +30,7 @@ from mcap.data_stream import ReadDataStream
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from mcap.writer import MCAP0_MAGIC
 
+from fggrl.errors import Portable
 from fggrl.log.errors import LogError
 from fggrl.log.topics import SCHEMAS
 from fggrl.log.writer import MESSAGE_ENCODING, METADATA_NAME, PROFILE, SCHEMA_ENCODING
@@ -69,7 +70,7 @@ class LogContents:
         return (m for t, _, m in self.messages if t == topic)
 
 
-class _Stop(Exception):
+class _Stop(Portable, Exception):
     """Reading ends here: ``kind`` is "truncated" or "damaged"."""
 
     def __init__(self, kind: str, pos: int, reason: str):

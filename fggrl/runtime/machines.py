@@ -20,7 +20,7 @@ from pathlib import Path
 from fggrl.errors import SpecError
 from fggrl.runtime import machine_checks  # structural checks; it reads this module's ANY, SEPARATOR
 from fggrl.runtime.registry import ACTION, GUARD, Registry
-from fggrl.specs.paths import MACHINES_DIR
+from fggrl.specs.paths import MACHINES_DIR, user_path
 from fggrl.specs.schema import Field, ListOf, load_text, read_text
 
 SEPARATOR = "."
@@ -141,7 +141,7 @@ class MachineSpec:
 def machine_path(name_or_path) -> Path:
     """``leg`` / ``supervisor`` name the shipped files under machines/; anything else is a path."""
     p = Path(name_or_path)
-    return MACHINES_DIR / f"{p}.toml" if p.suffix == "" and p.parent == Path(".") else p
+    return MACHINES_DIR / f"{p}.toml" if p.suffix == "" and p.parent == Path(".") else user_path(p)
 
 
 def load_machine(path, registry: Registry | None = None) -> MachineSpec:

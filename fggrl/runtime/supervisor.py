@@ -362,8 +362,9 @@ def load_machine_folder(folder) -> tuple[MachineSpec, MachineSpec]:
     from pathlib import Path
 
     from fggrl.errors import SpecError, UsageError
+    from fggrl.specs.paths import user_path
 
-    path = Path(folder)
+    path = user_path(folder)
     if not path.exists():
         raise UsageError(f"--machines {folder}: no such folder")
     if not path.is_dir():

@@ -34,6 +34,7 @@ from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.batch.sweep import _resolve_experiment
 from fggrl.errors import SpecError
 from fggrl.specs.experiment import check_name
+from fggrl.specs.paths import user_path
 from fggrl.specs.learning import READING_SHORTHANDS
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -121,7 +122,7 @@ def _is_scalar(v) -> bool:
 
 def load_search(path: str | Path, episodes: int | None = None) -> SearchSpec:
     """Read and check a search file: every key must name a spec value, every value must be valid."""
-    path = Path(path)
+    path = user_path(path)
     data = load(path, SEARCH_SCHEMA)
     check_name(data["name"], path, "name", "the folder logs/searches/NAME, its study and trials")
     base = SpecBase(_resolve_experiment(data["experiment"], path))

@@ -1,0 +1,26 @@
+"""How every PNG of fggrl is saved: a title, and the command that made it, in a footnote and in the PNG's
+metadata (``Command``, beside ``Title`` and ``Software``), so that a figure found in a folder says where it came
+from and how to make it again."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fggrl import __version__
+from fggrl.commands import command_line
+
+
+def save_png(fig, path: str | Path, title: str, dpi: int = 100, command: str | None = None) -> Path:
+    """Write ``fig`` to ``path`` with ``title`` on top and ``command`` (default: the running one) at the foot."""
+    command = command_line() if command is None else command
+    if fig.get_suptitle() != title:
+        fig.suptitle(title, fontsize=10)
+    if command:
+        fig.text(0.005, 0.003, command, fontsize=6, color="0.4", ha="left", va="bottom")
+    metadata = {"Title": title, "Software": f"fggrl {__version__}"}
+    if command:
+        metadata["Command"] = command
+    path = Path(path)
+    fig.savefig(path, dpi=dpi, metadata=metadata)
+    return path
+
