@@ -46,3 +46,15 @@ class UsageError(FggrlError):
     """A bad argument on the command line (unknown speed, malformed state string...)."""
 
     exit_code = 2
+
+
+def require(module: str, extra: str, what: str):
+    """``module`` imported, or a UsageError naming the extra that installs it: ``pip install 'fggrl[extra]'``."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name != module.partition(".")[0]:
+            raise  # the module is there but something it needs is not: a real fault, shown as such
+        raise UsageError(f"{what} needs {module}: pip install 'fggrl[{extra}]'") from None

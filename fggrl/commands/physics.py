@@ -48,7 +48,9 @@ def run_compare(args) -> int:
     import json
     import time
 
-    from fggrl.errors import UsageError
+    from fggrl.errors import UsageError, require
+
+    require("mujoco", "physics", "physics compare")
     from fggrl.physics.compare import compare_states, compare_transitions
     from fggrl.physics.spec import load_physics
     from fggrl.specs.robot import load_robot

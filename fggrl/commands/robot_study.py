@@ -39,8 +39,11 @@ def _interval(k: int, n: int) -> str:
 def run(args) -> int:
     import json
 
-    from fggrl.errors import UsageError
+    from fggrl.errors import UsageError, require
     from fggrl.model.state import fmt
+
+    if args.backend == "mujoco":
+        require("mujoco", "physics", "--backend mujoco (the default; --backend sim needs nothing)")
     from fggrl.physics.study import CATEGORIES, run_study
 
     if args.episodes is not None and args.episodes < 1:

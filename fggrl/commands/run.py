@@ -74,6 +74,9 @@ def _backend(args, setup, recorder):
 
         return SimBackend(setup.tables, events=recorder)
     if args.backend == "mujoco":
+        from fggrl.errors import require
+
+        require("mujoco", "physics", "--backend mujoco")
         from fggrl.backends.mujoco import MujocoBackend
         from fggrl.physics.spec import load_physics
 
