@@ -33,7 +33,7 @@ from fggrl.batch.montecarlo import MonteCarlo
 from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.episode import Setup
 from fggrl.errors import SpecError
-from fggrl.specs.paths import SPECS_DIR, user_path
+from fggrl.specs.paths import named_by, user_path
 from fggrl.specs.experiment import check_name
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -76,11 +76,7 @@ def _label(key: str, value) -> str:
 def _resolve_experiment(name: str | None, sweep_path: Path) -> Path | None:
     if name is None:
         return None
-    p = Path(name)
-    if p.is_absolute():
-        return p
-    here = sweep_path.parent / p
-    return here if here.exists() else SPECS_DIR / p
+    return named_by(sweep_path, name)
 
 
 def load_sweep(path: str | Path) -> Sweep:

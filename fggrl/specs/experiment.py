@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from fggrl.errors import SpecError
-from fggrl.specs.paths import SPECS_DIR, spec_path
+from fggrl.specs.paths import named_by, spec_path
 from fggrl.specs.schema import Field, ListOf, load, show
 
 SUCCESS_KINDS = ("margin-above", "five-legged-stable")
@@ -159,9 +159,5 @@ def load_experiment(path: Path | str | None = None) -> Experiment:
 
 
 def resolve(experiment: Experiment, name: str) -> Path:
-    """A spec named by an experiment: relative to the experiment's folder, else to specs/."""
-    p = Path(name)
-    if p.is_absolute():
-        return p
-    here = Path(experiment.source).parent / p if experiment.source else None
-    return here if here is not None and here.exists() else SPECS_DIR / p
+    """A spec named by an experiment (fggrl.specs.paths.named_by)."""
+    return named_by(experiment.source, name)

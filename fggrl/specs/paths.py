@@ -50,6 +50,19 @@ def user_path(path) -> Path:
     return shipped
 
 
+def named_by(source, name) -> Path:
+    """A spec that the spec file ``source`` names: beside it, else in the folder above it (the specs/ that holds
+    experiments/, sweeps/ and searches/, as ``fggrl init`` copies it), else the shipped one."""
+    p = Path(name)
+    if p.is_absolute():
+        return p
+    if source:
+        for folder in (Path(source).parent, Path(source).parent.parent):
+            if (folder / p).exists():
+                return folder / p
+    return SPECS_DIR / p
+
+
 def spec_path(path, default_name: str) -> Path:
     """``path`` (see user_path), or the shipped spec ``default_name`` under specs/."""
     return user_path(path) if path is not None else SPECS_DIR / default_name
