@@ -1,0 +1,99 @@
+"""How epochs A, C and E fail (docs/reproduction.md, "How A, C and E fail"): over many episodes of the reference
+engine, where the last ten steps of A and C come from and which of them dip to 6 cm or below (section 6's
+criterion), and the five-legged cycles epoch E settles into, beside the paper's two (Fig. 4, section 7).
+
+Cycles are compared with the deficient leg left out and up to rotation (a cycle has no first state).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+from fggrl.batch.engine import run_episode
+from fggrl.batch.summary import cycle_start
+from fggrl.episode import Setup, epoch_records, epoch_succeeded
+from fggrl.model.state import decode
+from fggrl.rng import episode_seeds
+
+WINDOW = 10  # section 6: "in the last ten steps"
+# The paper's learned five-legged cycles, leg 6 left out: Fig. 4 (simulation) and section 7 (the robot)
+PAPER_CYCLES = {
+    "Fig. 4": ((4, 3, 0, 4, 0), (5, 4, 0, 5, 2), (0, 5, 3, 0, 3), (2, 0, 4, 2, 4), (3, 2, 5, 3, 5)),
+    "section 7": ((0, 5, 0, 3, 5), (4, 0, 2, 4, 0), (5, 0, 3, 0, 4)),
+}
+
+
+def canonical(cycle) -> tuple:
+    """The rotation of ``cycle`` that is smallest, so that two listings of one cycle compare equal."""
+    cycle = tuple(cycle)
+    return min(cycle[i:] + cycle[:i] for i in range(len(cycle)))
+
+
+@dataclass
+class Dips:
+    episodes: int
+    seed: int
+    learning: str
+    sources: dict = field(default_factory=lambda: {k: Counter() for k in "AC"})  # every last-ten step, by source
+    dips: dict = field(default_factory=lambda: {k: Counter() for k in "AC"})  # steps at or below the criterion
+    dip_sources: dict = field(default_factory=lambda: {k: Counter() for k in "AC"})
+    e_failed: Counter = field(default_factory=Counter)  # failed E episodes: "reset" among the last ten, or "fall"
+    e_falls: int = 0
+    e_resets: int = 0
+    cycles: Counter = field(default_factory=Counter)
+
+    def to_json(self) -> dict:
+        margin = {k: {f"{m:g}" if m is not None else "none": n for m, n in sorted(
+            self.dips[k].items(), key=lambda kv: (kv[0] is None, kv[0] or 0))} for k in "AC"}
+        return {"episodes": self.episodes, "seed": self.seed, "learning": self.learning,
+                "last_ten_sources": {k: dict(self.sources[k]) for k in "AC"}, "dips_by_margin": margin,
+                "dip_sources": {k: dict(self.dip_sources[k]) for k in "AC"},
+                "e_failed": dict(self.e_failed), "e_falls_per_episode": self.e_falls / self.episodes,
+                "e_resets_per_episode": self.e_resets / self.episodes,
+                "e_cycles": sum(self.cycles.values()), "e_distinct_cycles": len(self.cycles),
+                "paper_cycles": {name: self.cycles[canonical(c)] for name, c in PAPER_CYCLES.items()},
+                "most_frequent": [[[list(s) for s in c], n] for c, n in self.cycles.most_common(3)]}
+
+
+def count_dips(setup: Setup, episodes: int, seed: int) -> Dips:
+    """The tallies of ``episodes`` episodes of run seed ``seed`` (episode i: SeedSequence(seed).spawn(N)[i])."""
+    epochs = {e.name: e for e in setup.experiment.epochs}
+    out = Dips(episodes, seed, setup.paths.get("learning", ""))
+    for i, s in enumerate(episode_seeds(seed, episodes)):
+        records = run_episode(setup, s, i)
+        for k in "AC":
+            epoch = epochs[k]
+            tail = epoch_records(records, epoch)[-WINDOW:]
+            out.sources[k].update(r.source for r in tail)
+            bad = [r for r in tail if r.margin is None or r.margin <= epoch.success.margin_cm]
+            out.dips[k].update(r.margin for r in bad)
+            out.dip_sources[k].update(r.source for r in bad)
+        e = epoch_records(records, epochs["E"])
+        out.e_falls += sum(r.falls for r in e)
+        out.e_resets += sum(r.source == "reset" for r in e)
+        if not epoch_succeeded(records, epochs["E"], setup.learning):
+            out.e_failed["reset" if any(r.source == "reset" for r in e[-WINDOW:]) else "fall"] += 1
+        found = cycle_start(e)
+        if found:
+            out.cycles[canonical(decode(q)[:5] for q in found[1])] += 1
+    return out
+
+
+def format_report(d: Dips) -> str:
+    def cycle(c) -> str:
+        return " -> ".join("[" + " ".join(map(str, s)) + " X]" for s in c)
+
+    j = d.to_json()
+    lines = [f"{d.episodes} episodes, run seed {d.seed}, learning {d.learning}: the last {WINDOW} steps of A and C"]
+    for k in "AC":
+        lines.append(f"{k}: chosen by {j['last_ten_sources'][k]}")
+        lines.append(f"   at or below the criterion, by margin (cm) {j['dips_by_margin'][k]}; "
+                     f"chosen by {j['dip_sources'][k]}")
+    lines.append(f"E: failed episodes {sum(d.e_failed.values())} (a reset among the last ten: "
+                 f"{d.e_failed['reset']}, a fall only: {d.e_failed['fall']}); per episode "
+                 f"{j['e_falls_per_episode']:.1f} falls, {j['e_resets_per_episode']:.1f} resets")
+    lines.append(f"E: {j['e_cycles']} episodes end in a cycle, {j['e_distinct_cycles']} distinct; "
+                 + ", ".join(f"{name}'s: {n}" for name, n in j["paper_cycles"].items()))
+    lines += [f"   {n} episodes: {cycle(c)}" for c, n in d.cycles.most_common(3)]
+    return "\n".join(lines)
