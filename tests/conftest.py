@@ -7,6 +7,14 @@ from fggrl.specs.robot import load_robot
 
 
 @pytest.fixture(scope="session")
+def installed(tmp_path_factory):
+    """A plain install of the checkout in a temporary folder (tests/plain_install.py), built once a session."""
+    from plain_install import build
+
+    return build(tmp_path_factory.mktemp("site"), tmp_path_factory.mktemp("build"))
+
+
+@pytest.fixture(scope="session")
 def robot():
     return load_robot()
 

@@ -1,46 +1,14 @@
-"""A plain (non-editable) install works from any folder (issue 11, item 9): the shipped specs and machines
-are package data found with importlib.resources, user paths are relative to the current folder, and runs
-write their logs into ./logs of the current folder, never into the package or the checkout.
-
-The package is built with setuptools' build_py from pyproject.toml -- the step that lays out a wheel's
-files, package-dir mapping and package data included -- into a temporary folder, and run from another
-one with ``python -S``, so that the editable install of the checkout cannot lend it anything.
+"""A plain (non-editable) install works from any folder (issue 11, item 9; issue 21): the shipped specs and
+machines are package data found with importlib.resources, user paths are relative to the current folder (a
+missing relative spec path is the shipped one, said in one line), and runs write their logs into ./logs of the
+current folder, never into the package or the checkout. The install is built by tests/plain_install.py.
 """
 
-import subprocess
-import sys
-import sysconfig
-from pathlib import Path
-
-import pytest
-
-ROOT = Path(__file__).resolve().parents[1]
+from plain_install import ROOT, fggrl, python
 
 
-def files_under(folder: Path) -> set[str]:
+def files_under(folder):
     return {str(p.relative_to(folder)) for p in folder.rglob("*") if "__pycache__" not in p.parts}
-
-
-@pytest.fixture(scope="module")
-def installed(tmp_path_factory):
-    lib = tmp_path_factory.mktemp("site")
-    build = tmp_path_factory.mktemp("build")
-    subprocess.run([sys.executable, "-c", "from setuptools import setup; setup()", "-q", "build",
-                    "--build-base", str(build), "build_py", "--build-lib", str(lib)],
-                   cwd=ROOT, check=True, capture_output=True, timeout=120)
-    return lib
-
-
-def python(lib: Path, cwd: Path, code: str, *argv: str) -> subprocess.CompletedProcess:
-    """Run ``code`` on the built package alone (plus the venv's dependencies), in ``cwd``."""
-    head = (f"import sys; sys.path[:0] = [{str(lib)!r}, {sysconfig.get_paths()['purelib']!r}]; import fggrl; "
-            f"assert fggrl.__file__.startswith({str(lib)!r}), fggrl.__file__; ")
-    return subprocess.run([sys.executable, "-S", "-c", head + code, *argv], cwd=cwd, capture_output=True, text=True,
-                          timeout=120)
-
-
-def fggrl(lib: Path, cwd: Path, *argv: str) -> subprocess.CompletedProcess:
-    return python(lib, cwd, "from fggrl.cli import main; sys.exit(main(sys.argv[1:]))", *argv)
 
 
 def test_the_shipped_specs_and_machines_are_package_data(installed):
@@ -81,8 +49,40 @@ def test_user_paths_are_relative_to_the_current_folder(installed, tmp_path):
                 "--out", "out.mcap")
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "out.mcap").stat().st_size > 0
-    missing = fggrl(installed, tmp_path, "run", "--experiment", "specs/experiments/paper-table1.toml")
-    assert missing.returncode == 2 and "specs/experiments/paper-table1.toml: no such file" in missing.stderr
+    missing = fggrl(installed, tmp_path, "run", "--experiment", "specs/nothing.toml", "--steps", "2")
+    assert missing.returncode == 2 and missing.stderr == "fggrl run: specs/nothing.toml: no such file\n"
+
+
+def test_a_relative_spec_path_missing_here_is_the_shipped_one_said_in_one_line(installed, tmp_path):
+    shipped = installed / "fggrl" / "shipped_specs"
+    run = fggrl(installed, tmp_path, "run", "--learning", "specs/learning-section6.toml", "--steps", "2",
+                "--no-plot", "--machines", "machines", "--out", "a.mcap")
+    assert run.returncode == 0, run.stderr
+    assert run.stderr.splitlines() == [
+        f"fggrl: specs/learning-section6.toml is not in this folder; using the shipped "
+        f"{shipped / 'learning-section6.toml'} (fggrl init copies it here)",
+        f"fggrl: machines is not in this folder; using the shipped {installed / 'fggrl' / 'shipped_machines'} "
+        f"(fggrl init copies it here)"]
+    code = ("from fggrl.episode import Setup; "
+            "print(Setup.load(learning='specs/learning-section6.toml').paths['learning'])")
+    used = python(installed, tmp_path, code)
+    assert used.stdout.strip() == str(shipped / "learning-section6.toml"), used.stderr
+
+
+def test_init_copies_the_shipped_files_and_the_copies_are_used(installed, tmp_path):
+    done = fggrl(installed, tmp_path, "init", "mine")
+    assert done.returncode == 0, done.stderr
+    assert "fggrl run --experiment specs/experiments/paper-table1.toml" in done.stdout
+    every = {str(p.relative_to(ROOT)) for d in ("specs", "machines") for p in (ROOT / d).rglob("*.toml")}
+    assert files_under(tmp_path / "mine") >= every | {"specs", "machines"}
+    learning = tmp_path / "mine" / "specs" / "learning.toml"
+    learning.write_text(learning.read_text().replace("[readings]", "[readings]\nbogus = 1", 1))
+    run = fggrl(installed, tmp_path / "mine", "run", "--experiment", "specs/experiments/paper-table1.toml",
+                "--steps", "2", "--no-plot")
+    assert run.returncode == 2 and "specs/learning.toml" in run.stderr and "bogus" in run.stderr  # the copy
+    again = fggrl(installed, tmp_path, "init", "mine")
+    assert again.returncode == 2 and again.stderr.count("\n") == 1 and "--force" in again.stderr
+    assert "bogus" in learning.read_text()  # nothing overwritten
 
 
 def test_shipped_specs_that_name_other_specs_resolve_inside_the_package(installed, tmp_path):

@@ -1,0 +1,168 @@
+"""The commands the documentation tells a reader to type, and how each runs small (tests/test_doc_commands.py).
+
+Every line of a code block of README.md and docs/*.md that starts with ``fggrl``, ``python``, ``.venv/bin/python``
+(or is a ``&&`` chain of them) is a documented command. ``tests/doc_commands.toml`` says how each runs small:
+
+- ``[small]``: per command (``run``, ``benchmark agents``, ...), arguments appended to every documented use of it.
+  argparse keeps the last value of an option, so ``--episodes 4`` after a documented ``--episodes 1000`` wins.
+  Every command the docs use must have an entry (an empty list when it is small already).
+- ``[[line]]``: one documented line, by its text (comment and redirection removed): ``append`` adds arguments to
+  that line only; ``mode = "parse"`` (with ``why``) only parses it, for a command that serves until stopped or
+  needs a robot; ``exit`` the code it is expected to exit with, with ``why``.
+- ``[setup]``: prefixes of install and test lines (``pip install``, ``python -m pytest``), which the install test and
+  the CI run themselves.
+
+Optional parts written ``[--flag value]`` are left out; a line that still holds a placeholder (an upper-case word
+such as LEG, or ``a|b``) is refused: a code block shows commands a reader can paste.
+
+Run ``python tests/doc_commands.py`` to rewrite docs/commands.md (every command's --help) after changing an option.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import sys
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLE = Path(__file__).with_name("doc_commands.toml")
+REFERENCE = ROOT / "docs" / "commands.md"
+FENCE = re.compile(r"^(\s*)```(\S*)")
+RUNNABLE_FENCES = {"", "sh", "bash", "shell", "console"}
+PLACEHOLDER = re.compile(r"(?<![\w/.=-])[A-Z][A-Z0-9_]{1,}(?![\w.])|\S\|\S|\.\.\.")
+
+
+@dataclass(frozen=True)
+class DocCommand:
+    doc: str  # README.md or docs/x.md
+    line: int  # 1-based
+    text: str  # as written, without its comment and redirection
+
+    @property
+    def where(self) -> str:
+        return f"{self.doc}:{self.line}"
+
+    @property
+    def argv(self) -> list[str]:
+        """The fggrl arguments (after ``fggrl``), optional ``[...]`` parts left out."""
+        words = shlex.split(re.sub(r"\s\[[^\]]*\]", " ", self.text))
+        return words[1:] if words[0] == "fggrl" else words[3:] if words[:3] == ["python", "-m", "fggrl"] else words
+
+
+def docs() -> list[Path]:
+    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def _strip(line: str) -> str:
+    """The command of a code line as written, its ``# comment`` and a trailing ``> file`` redirection removed."""
+    line = re.sub(r"(^|\s)#.*$", "", line)
+    return re.sub(r"\s>\s*\S+\s*$", "", line).strip()
+
+
+def _code_lines(text: str):
+    """(line number, text) of every line inside a runnable fenced block or an indented code block."""
+    fence, previous_blank, in_indented = None, True, False
+    for n, line in enumerate(text.splitlines(), 1):
+        m = FENCE.match(line)
+        if m:
+            fence = None if fence is not None else m.group(2)
+            continue
+        if fence is not None:
+            if fence in RUNNABLE_FENCES:
+                yield n, line.strip()
+            continue
+        if line.startswith("    ") and (previous_blank or in_indented) and line.strip():
+            in_indented = True
+            yield n, line.strip()
+        elif line.strip():
+            in_indented = False
+        previous_blank = not line.strip()
+
+
+def is_command(text: str) -> bool:
+    return bool(re.match(r"(fggrl|python3?|\.venv/bin/python|\. \.venv|pip)\b", text))
+
+
+def extract(path: Path) -> list[DocCommand]:
+    out = []
+    for n, raw in _code_lines(path.read_text()):
+        if not is_command(raw):
+            continue
+        for part in raw.split(" && "):
+            text = _strip(part)
+            if text:
+                out.append(DocCommand(str(path.relative_to(ROOT)), n, text))
+    return out
+
+
+def all_commands() -> list[DocCommand]:
+    return [c for path in docs() for c in extract(path)]
+
+
+def table() -> dict:
+    return tomllib.loads(TABLE.read_text())
+
+
+def kind(command: DocCommand, setup: list[str]) -> str:
+    """``setup`` (install/test lines), ``bench`` (a script of bench/, run from a clone), or ``fggrl``."""
+    if any(command.text.startswith(p) for p in setup):
+        return "setup"
+    words = command.text.split()
+    if words[0] in ("python", "python3", ".venv/bin/python") and len(words) > 1 and words[1].startswith("bench/"):
+        return "bench"
+    return "fggrl"
+
+
+def subcommand(argv: list[str], small: dict) -> str | None:
+    """The longest run of leading words of ``argv`` that ``[small]`` names (``benchmark agents``, ``run``)."""
+    for k in range(min(3, len(argv)), 0, -1):
+        key = " ".join(argv[:k])
+        if key in small:
+            return key
+    return None
+
+
+def placeholder(command: DocCommand) -> str | None:
+    m = PLACEHOLDER.search(shlex.join(command.argv))
+    return m.group(0) if m else None
+
+
+def small_argv(command: DocCommand, spec: dict) -> tuple[list[str], dict]:
+    """The arguments that run ``command`` small, and its ``[[line]]`` entry (or {})."""
+    entry = next((e for e in spec.get("line", []) if e["text"] == command.text), {})
+    argv = command.argv
+    key = subcommand(argv, spec["small"])
+    extra = spec["small"][key] if key is not None else []
+    return argv + list(extra) + list(entry.get("append", [])), entry
+
+
+def reference_text() -> str:
+    """docs/commands.md: every command's --help, as the parser prints it 100 columns wide."""
+    os.environ["COLUMNS"] = "100"
+    from fggrl.cli import build_parser
+
+    parser = build_parser()
+    lines = ["# Every command and option", "",
+             "Each command's `--help`, generated from the command line itself (`python tests/doc_commands.py`",
+             "rewrites this page; `tests/test_doc_commands.py` checks it is current). The other pages say what the",
+             "commands are for; this one names every option and its default.", ""]
+
+    def walk(p, words):
+        lines.extend([f"## {' '.join(words)}", "", "```text", p.format_help().rstrip(), "```", ""])
+        for action in p._actions:
+            if action.__class__.__name__ == "_SubParsersAction":
+                for name, child in action.choices.items():
+                    walk(child, [*words, name])
+
+    walk(parser, ["fggrl"])
+    return "\n".join(lines).rstrip() + "\n"
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    REFERENCE.write_text(reference_text())
+    print(f"wrote {REFERENCE}")
