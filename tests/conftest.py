@@ -8,10 +8,10 @@ from fggrl.specs.robot import load_robot
 
 @pytest.fixture(scope="session")
 def installed(tmp_path_factory):
-    """A plain install of the checkout in a temporary folder (tests/plain_install.py), built once a session."""
-    from plain_install import build
+    """A plain install of the checkout (tests/plain_install.py), built afresh once a session."""
+    from plain_install import build, stable_folder
 
-    return build(tmp_path_factory.mktemp("site"), tmp_path_factory.mktemp("build"))
+    return build(stable_folder() / "site", tmp_path_factory.mktemp("build"))
 
 
 @pytest.fixture(scope="session")

@@ -140,6 +140,49 @@ def small_argv(command: DocCommand, spec: dict) -> tuple[list[str], dict]:
     return argv + list(extra) + list(entry.get("append", [])), entry
 
 
+def patched_toml(text: str, values: dict) -> str:
+    """``text`` (a TOML spec) with each dotted key of ``values`` set, comments and layout kept."""
+    out = text
+    for dotted, value in values.items():
+        table, _, key = dotted.rpartition(".")
+        lines, current, done = out.splitlines(keepends=True), "", False
+        for i, line in enumerate(lines):
+            header = re.match(r"\s*\[([^\[\]]+)\]", line)
+            if header:
+                current = header.group(1).strip()
+            elif current == table and re.match(rf"\s*{re.escape(key)}\s*=", line):
+                comment = re.search(r"\s#.*$", line)
+                lines[i] = f"{key} = {_toml_value(value)}" + (comment.group(0) if comment else "") + "\n"
+                done = True
+                break
+        if not done:
+            raise KeyError(f"{dotted}: no such key in the spec")
+        out = "".join(lines)
+    read = tomllib.loads(out)
+    for dotted, value in values.items():
+        node = read
+        for part in dotted.split("."):
+            node = node[part]
+        assert node == value, (dotted, node, value)
+    return out
+
+
+def _toml_value(value) -> str:
+    import json
+
+    return json.dumps(value) if not isinstance(value, bool) else str(value).lower()
+
+
+def writes(spec: dict) -> dict[str, str]:
+    """Every file the ``[[line]]`` entries write (path -> text); one path never gets two texts."""
+    out: dict[str, str] = {}
+    for entry in spec.get("line", []):
+        for w in entry.get("write", []):
+            text = patched_toml((ROOT / w["from"]).read_text(), w.get("set", {}))
+            assert out.setdefault(w["path"], text) == text, f"{w['path']}: two [[line]] entries write it differently"
+    return out
+
+
 def reference_text() -> str:
     """docs/commands.md: every command's --help, as the parser prints it 100 columns wide."""
     os.environ["COLUMNS"] = "100"

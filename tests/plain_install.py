@@ -6,15 +6,27 @@ files, package-dir mapping and package data included -- into a temporary folder,
 one with ``python -S``, so that the editable install of the checkout cannot lend it anything.
 """
 
+import hashlib
+import shutil
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def stable_folder() -> Path:
+    """A folder of the temporary directory named after this checkout, the same from one session to the next:
+    the episode kernel compiled for the install's path stays in the numba cache (files keep their mtimes)."""
+    return Path(tempfile.gettempdir()) / "fggrl-plain-install" / hashlib.sha1(str(ROOT).encode()).hexdigest()[:12]
+
+
 def build(lib: Path, build_base: Path) -> Path:
+    """Lay out the package into ``lib`` (emptied first), as a wheel would install it."""
+    shutil.rmtree(lib, ignore_errors=True)
+    lib.mkdir(parents=True)
     subprocess.run([sys.executable, "-c", "from setuptools import setup; setup()", "-q", "build",
                     "--build-base", str(build_base), "build_py", "--build-lib", str(lib)],
                    cwd=ROOT, check=True, capture_output=True, timeout=120)

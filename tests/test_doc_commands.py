@@ -1,0 +1,199 @@
+"""Stale docs are impossible: every command of a code block of README.md and docs/*.md runs, small, from the
+repository and after a plain install from another folder, without a traceback or a non-zero exit; every option
+of every command is named, with its default, in the docs (docs/commands.md, generated and checked current).
+
+tests/doc_commands.py finds the commands; tests/doc_commands.toml says how each runs small.
+"""
+
+import contextlib
+import io
+import json
+import os
+import re
+import sys
+import traceback
+
+import pytest
+
+import doc_commands as dc
+from plain_install import ROOT, python
+
+SPEC = dc.table()
+COMMANDS = dc.all_commands()
+FGGRL = [c for c in COMMANDS if dc.kind(c, SPEC["setup"]) == "fggrl"]
+UNIQUE = list({c.text: c for c in FGGRL}.values())  # a line documented twice runs once
+
+
+def test_every_documented_command_has_a_small_size_and_no_placeholder():
+    assert len(UNIQUE) >= 25  # the extraction still finds the docs' commands
+    missing = sorted({f"{c.where}: {' '.join(c.argv[:2])}" for c in FGGRL if dc.subcommand(c.argv, SPEC["small"])
+                      is None})
+    assert not missing, f"add the command to [small] of tests/doc_commands.toml: {missing}"
+    held = [f"{c.where}: {c.text!r} holds {dc.placeholder(c)!r}" for c in FGGRL if dc.placeholder(c)]
+    assert not held, f"a code block shows commands a reader can paste: {held}"
+    texts = {c.text for c in COMMANDS}
+    stale = [e["text"] for e in SPEC.get("line", []) if e["text"] not in texts]
+    assert not stale, f"[[line]] entries of tests/doc_commands.toml that no doc shows any more: {stale}"
+    for e in SPEC.get("line", []):
+        assert set(e) <= {"text", "append", "write", "mode", "why", "exit"}, e
+        assert e.get("mode", "run") in ("run", "parse") and (("mode" not in e and "exit" not in e) or e.get("why"))
+    dc.writes(SPEC)  # every write patches keys that exist, one text per path
+
+
+def test_the_small_sizes_cover_every_command_of_the_command_line():
+    """A new command must say how it runs small before a doc may show it."""
+    from fggrl.cli import build_parser
+
+    def leaves(p, words):
+        subs = [a for a in p._actions if a.__class__.__name__ == "_SubParsersAction"]
+        if not subs:
+            yield " ".join(words)
+        for a in subs:
+            for name, child in a.choices.items():
+                yield from leaves(child, [*words, name])
+
+    commands = set(leaves(build_parser(), []))
+    assert commands <= set(SPEC["small"]), sorted(commands - set(SPEC["small"]))
+
+
+def test_every_documented_line_is_a_command_the_test_knows():
+    kinds = {c.where + " " + c.text: dc.kind(c, SPEC["setup"]) for c in COMMANDS}
+    unknown = [k for k, v in kinds.items() if v == "fggrl" and not re.match(r"(fggrl|python -m fggrl)\b", k.split(" ", 1)[1])]
+    assert not unknown, f"a documented line that is neither fggrl, a bench script nor a setup line: {unknown}"
+
+
+def test_bench_commands_name_scripts_and_options_that_exist():
+    """bench/ is a clone's (the docs run it with .venv/bin/python): the script exists and takes the options."""
+    bench = [c for c in COMMANDS if dc.kind(c, SPEC["setup"]) == "bench"]
+    assert bench
+    for c in bench:
+        script = ROOT / c.argv[1]
+        assert script.is_file(), f"{c.where}: {script} does not exist"
+        source = script.read_text()
+        for option in (w for w in c.text.replace("[", " ").replace("]", " ").split() if w.startswith("--")):
+            assert f'"{option}"' in source, f"{c.where}: {script.name} has no option {option}"
+
+
+# --- running them ------------------------------------------------------------------------------------------
+
+def _folder(path, repository: bool):
+    """Where the lines run: a folder holding the repository's specs/, machines/ and bench/ (links), or nothing
+    (after a plain install: the shipped specs are found inside the package); the [[line]] writes on top."""
+    path.mkdir(parents=True, exist_ok=True)
+    if repository:
+        (path / "machines").symlink_to(ROOT / "machines")
+        (path / "bench").symlink_to(ROOT / "bench")
+        for f in (ROOT / "specs").rglob("*.toml"):
+            target = path / f.relative_to(ROOT)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.symlink_to(f)
+    for name, text in dc.writes(SPEC).items():
+        target = path / name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.unlink(missing_ok=True)
+        target.write_text(text)
+    return path
+
+
+def _plan(c: dc.DocCommand) -> dict:
+    argv, entry = dc.small_argv(c, SPEC)
+    return {"where": c.where, "text": c.text, "argv": argv, "mode": entry.get("mode", "run"),
+            "exit": entry.get("exit", 0)}
+
+
+# Runs in this process (from the repository) and in a plain install's process (from another folder): each line
+# parsed, or run through fggrl.cli.main, its exit code and any traceback kept. Stand-alone: it imports only fggrl.
+DRIVER = r'''
+import contextlib, io, json, traceback
+from fggrl.cli import build_parser, main
+from fggrl.specs.paths import user_path
+
+def named_files(argv):
+    """The spec and machine files a line names (its arguments that end in .toml, and --machines)."""
+    return [b for a, b in zip(["", *argv], argv) if b.endswith(".toml") or a == "--machines"]
+
+def run_line(plan):
+    out, err = io.StringIO(), io.StringIO()
+    code, problem = None, ""
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            if plan["mode"] == "parse":
+                build_parser().parse_args(plan["argv"])
+                code = 0
+                absent = [f for f in named_files(plan["argv"]) if not user_path(f).exists()]
+                if absent:
+                    code, problem = 2, f"names files that do not exist: {absent}"
+            else:
+                code = main(plan["argv"])
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 2
+        except BaseException:
+            code, problem = "traceback", traceback.format_exc()
+    err = err.getvalue()
+    if "Traceback (most recent call last)" in err:
+        problem += err
+    return {"where": plan["where"], "text": plan["text"], "code": code, "expected": plan["exit"],
+            "problem": problem, "stderr": err[-2000:]}
+'''
+exec(DRIVER)  # noqa: S102 -- the same code as the installed process runs
+
+
+def _failures(results) -> list[str]:
+    return [f"{r['where']}: {r['text']}\n  exit {r['code']} (expected {r['expected']})\n  {r['problem'] or r['stderr']}"
+            for r in results if r["code"] != r["expected"] or r["problem"]]
+
+
+@pytest.fixture(scope="module")
+def repository_folder(tmp_path_factory):
+    return _folder(tmp_path_factory.mktemp("repository"), repository=True)
+
+
+@pytest.mark.parametrize("command", UNIQUE, ids=[f"{c.where} {' '.join(c.argv[:2])}" for c in UNIQUE])
+def test_documented_command_runs_small_from_the_repository(command, repository_folder, monkeypatch):
+    monkeypatch.chdir(repository_folder)
+    result = run_line(_plan(command))  # noqa: F821 -- defined by DRIVER
+    assert not _failures([result]), _failures([result])[0]
+
+
+def test_documented_commands_run_small_after_a_plain_install_from_another_folder(installed, tmp_path):
+    folder = _folder(tmp_path / "elsewhere", repository=False)
+    plans = [_plan(c) for c in UNIQUE]
+    code = DRIVER + "\nplans = json.loads(sys.argv[1])\nprint(json.dumps([run_line(p) for p in plans]))"
+    done = python(installed, folder, code, json.dumps(plans), timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    results = json.loads(done.stdout.strip().splitlines()[-1])
+    assert len(results) == len(plans)
+    assert not _failures(results), "\n".join(_failures(results))
+    said = [r for r in results if "using the shipped" in r["stderr"]]
+    assert said, "no line said it used a shipped spec: the folder held copies?"
+
+
+# --- every option, with its default, in the docs ---------------------------------------------------------
+
+def _options():
+    from fggrl.cli import build_parser
+
+    def walk(p, words):
+        for a in p._actions:
+            if a.__class__.__name__ == "_SubParsersAction":
+                for name, child in a.choices.items():
+                    yield from walk(child, [*words, name])
+            elif a.option_strings and a.dest != "help":
+                yield " ".join(words), a
+
+    return list(walk(build_parser(), []))
+
+
+def test_every_option_names_its_default_in_its_help():
+    flags = ("_StoreTrueAction", "_StoreFalseAction", "_VersionAction", "_HelpAction")
+    silent = [f"{cmd} {a.option_strings[-1]}" for cmd, a in _options()
+              if a.__class__.__name__ not in flags and "default" not in (a.help or "")]
+    assert not silent, f"--help of these options does not say their default: {silent}"
+
+
+def test_the_command_reference_is_current_and_every_option_is_in_the_docs():
+    assert dc.REFERENCE.read_text() == dc.reference_text(), "run: python tests/doc_commands.py"
+    text = "\n".join(p.read_text() for p in dc.docs())
+    missing = sorted({f"{cmd} {a.option_strings[-1]}" for cmd, a in _options()
+                      if not any(o in text for o in a.option_strings)})
+    assert not missing, missing
