@@ -13,6 +13,26 @@ from fggrl import __version__, commands
 from fggrl.errors import FggrlError, one_line
 
 
+class DefaultsFormatter(argparse.HelpFormatter):
+    """--help names every option's default: the help's own words, else ``(default: X)`` (``none`` if unset)."""
+
+    def _get_help_string(self, action) -> str:
+        text = action.help or ""
+        optional = action.option_strings or action.nargs in ("?", "*")
+        if not optional or "default" in text or action.default is argparse.SUPPRESS or action.nargs == 0:
+            return text  # a required argument, a subcommand, or a flag (off unless given)
+        shown = "none" if action.default is None or action.default == [] else "%(default)s"
+        return f"{text} (default: {shown})".lstrip()
+
+
+def _every_parser(parser):
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                yield from _every_parser(child)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="fggrl", description="Free Gait Generation with Reinforcement Learning")
     parser.add_argument("--version", action="version", version=f"fggrl {__version__}")
@@ -20,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         importlib.import_module(f"fggrl.commands.{info.name}").add_parsers(sub)
+    for p in _every_parser(parser):
+        p.formatter_class = DefaultsFormatter
     return parser
 
 

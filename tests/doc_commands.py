@@ -185,10 +185,20 @@ def writes(spec: dict) -> dict[str, str]:
 
 def reference_text() -> str:
     """docs/commands.md: every command's --help, as the parser prints it 100 columns wide."""
-    os.environ["COLUMNS"] = "100"
     from fggrl.cli import build_parser
 
-    parser = build_parser()
+    columns = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"
+    try:
+        return _reference(build_parser())
+    finally:
+        if columns is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = columns
+
+
+def _reference(parser) -> str:
     lines = ["# Every command and option", "",
              "Each command's `--help`, generated from the command line itself (`python tests/doc_commands.py`",
              "rewrites this page; `tests/test_doc_commands.py` checks it is current). The other pages say what the",

@@ -185,9 +185,15 @@ def _options():
 
 
 def test_every_option_names_its_default_in_its_help():
-    flags = ("_StoreTrueAction", "_StoreFalseAction", "_VersionAction", "_HelpAction")
-    silent = [f"{cmd} {a.option_strings[-1]}" for cmd, a in _options()
-              if a.__class__.__name__ not in flags and "default" not in (a.help or "")]
+    """As --help prints it: the option's own entry says its default (flags are off unless given)."""
+    from fggrl.cli import _every_parser, build_parser
+
+    silent = []
+    for p in _every_parser(build_parser()):
+        formatter = p._get_formatter()
+        for a in p._actions:
+            if a.option_strings and a.nargs != 0 and "default" not in formatter._format_action(a):
+                silent.append(f"{p.prog} {a.option_strings[-1]}")
     assert not silent, f"--help of these options does not say their default: {silent}"
 
 

@@ -20,9 +20,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--machines", metavar="DIR",
                    help="folder with leg.toml and supervisor.toml (default: machines/); others than the shipped "
                         "ones run on the event-driven runtime, slower")
-    p.add_argument("--executor", choices=("local", "dask"), default="local")
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local processes, or a Dask cluster (pip install 'fggrl[cluster]'; default: local)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (with --executor dask)")
-    p.add_argument("--plots", metavar="DIR", help="also write success.png and cycle-steps.png into DIR")
+    p.add_argument("--plots", metavar="DIR", help="also write success.png and cycle-steps.png into DIR (default: no plots)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
     p.set_defaults(func=run)
 

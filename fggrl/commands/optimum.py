@@ -6,13 +6,15 @@ from __future__ import annotations
 def add_parsers(sub) -> None:
     p = sub.add_parser("optimum", help="the exact best cyclic gait at a speed (largest minimum or mean margin)")
     p.add_argument("--speed", help="speed 1-4 (default: every speed on six legs; 1 with --deficient)")
-    p.add_argument("--deficient", type=int, default=0, metavar="LEG", help="a failed leg (1..6); it never supports")
+    p.add_argument("--deficient", type=int, default=0, metavar="LEG", help="a failed leg (1..6); it never supports (default 0: six legs)")
     p.add_argument("--locked", type=int, default=0, metavar="POS",
-                   help="with --deficient: the failed leg is locked with its foot at support position 1..5")
+                   help="with --deficient: the failed leg is locked with its foot at support position 1..5 "
+                        "(default 0: lifted)")
     p.add_argument("--space", choices=("fggrl", "model"), default="fggrl",
                    help="states free state generation can output (fggrl: good at v on six legs), or every stable "
                         "state and legal move (model)")
-    p.add_argument("--objective", choices=("min-margin", "mean-margin"), default="min-margin")
+    p.add_argument("--objective", choices=("min-margin", "mean-margin"), default="min-margin",
+                   help="the largest minimum or the largest mean margin over the cycle (default: min-margin)")
     p.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
     p.add_argument("--json", action="store_true", help="print one JSON object (a list without --speed)")
     p.set_defaults(func=run)

@@ -5,7 +5,7 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("replay", help="re-run a log from the specs and seed it stores and compare event by event")
     p.add_argument("log", help="an fggrl MCAP log")
     p.add_argument("--backend", choices=("sim",), help="replay a serial-robot run against the simulated robot "
-                                                      "and report where its falls differed from the model's")
+                                                      "and report where its falls differed from the model's (default: the log's own backend)")
     p.set_defaults(func=run)
 
 

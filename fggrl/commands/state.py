@@ -6,7 +6,7 @@ from __future__ import annotations
 def add_parsers(sub) -> None:
     p = sub.add_parser("state", help="explain one state: margin, rule of neighbourhood, -1/-2 at each speed")
     p.add_argument("state", help="six leg-states, e.g. 3-0-3-0-3-3 or '[3 0 3 0 3 3]'")
-    p.add_argument("--speed", help="only this speed (1-4)")
+    p.add_argument("--speed", help="only this speed (1-4; default: every speed)")
     p.add_argument("--deficient", type=int, action="append", default=[], metavar="LEG",
                    help="a leg that never supports (repeatable)")
     p.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")

@@ -9,7 +9,7 @@ def add_parsers(subparsers) -> None:
     p = subparsers.add_parser("virtual-robot", help="serve a virtual SSC-32 hexapod for the serial backend",
                               description="Serve a virtual SSC-32 hexapod on a pseudo-terminal (default) or on "
                                           "socket://127.0.0.1:PORT; point the serial backend at the printed URL.")
-    p.add_argument("--tcp", type=int, metavar="PORT", help="listen on 127.0.0.1:PORT instead of a pseudo-terminal")
+    p.add_argument("--tcp", type=int, metavar="PORT", help="listen on 127.0.0.1:PORT (default: a pseudo-terminal)")
     p.add_argument("--robot", metavar="SPEC", help="robot spec (default specs/ea308.toml)")
     p.add_argument("--hardware", metavar="SPEC", help="hardware spec (default specs/ea308-hardware.toml)")
     p.add_argument("--emulate-baud", action="store_true", help="delay bytes as the spec's baud rate would")
@@ -22,10 +22,10 @@ def add_parsers(subparsers) -> None:
                         help="leg N (1..6) never reaches the ground, like the paper's deficient leg (repeatable)")
     faults.add_argument("--switches", choices=SWITCHES,
                         help="the body switches read stuck: 'closed' (the body never rises) or 'open' "
-                             "(a fall goes unseen)")
-    faults.add_argument("--silent-after", type=int, metavar="N", help="stop answering and acting after N commands")
-    faults.add_argument("--garbage-after", type=int, metavar="N", help="answer garbage after N commands")
-    faults.add_argument("--disconnect-after", type=int, metavar="N", help="drop the link after N commands")
+                             "(a fall goes unseen); default: they work")
+    faults.add_argument("--silent-after", type=int, metavar="N", help="stop answering and acting after N commands (default: never)")
+    faults.add_argument("--garbage-after", type=int, metavar="N", help="answer garbage after N commands (default: never)")
+    faults.add_argument("--disconnect-after", type=int, metavar="N", help="drop the link after N commands (default: never)")
     p.set_defaults(func=_run)
 
 
