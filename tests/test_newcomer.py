@@ -144,3 +144,212 @@ def test_building_the_command_line_imports_no_numpy():
     code = "import sys, fggrl.cli; fggrl.cli.build_parser(); print('numpy' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.stdout.strip() == "False", done.stderr
+
+
+# --- issue 21: a newcomer's fggrl ----------------------------------------------------------------------------
+
+def _error_types():
+    import importlib
+    import inspect
+    import pkgutil
+
+    import fggrl
+
+    found = {}
+    for info in pkgutil.walk_packages(fggrl.__path__, "fggrl."):
+        module = importlib.import_module(info.name)
+        for obj in vars(module).values():
+            if inspect.isclass(obj) and issubclass(obj, BaseException) and obj.__module__.startswith("fggrl"):
+                found[f"{obj.__module__}.{obj.__qualname__}"] = obj
+    return found
+
+
+# Constructor arguments of the error types whose __init__ takes more than a message (the others get one).
+ERROR_ARGS = {
+    "fggrl.errors.SpecError": ("specs/x.toml", "readings.p_u", "expected one of ..."),
+    "fggrl.commands.run.RunStopped": ("stopped by SIGTERM", 143),
+    "fggrl.hardware.cli.ServerStopped": ("stopped by SIGHUP", 129),
+    "fggrl.hardware.kinematics.ReachError": (3, (1.0, 2.0, -3.0), "too far"),
+    "fggrl.log.reader._Stop": ("truncated", 1234, "the file ends inside a chunk"),
+    "fggrl.signals.Terminated": (15,),
+    "fggrl.view.live.LiveError": ("port 8765 in use", True),
+}
+
+
+def test_every_error_type_survives_a_process_boundary():
+    """A worker pickles what it raises and the parent unpickles it: each error comes back whole."""
+    import inspect
+    import pickle
+
+    types = _error_types()
+    assert "fggrl.errors.SpecError" in types and len(types) >= 15
+    for name, cls in types.items():
+        takes_more = [p for p in list(inspect.signature(cls.__init__).parameters.values())[1:]
+                      if p.kind is p.POSITIONAL_OR_KEYWORD and p.default is p.empty]
+        assert name in ERROR_ARGS or len(takes_more) <= 1, f"{name}: add its arguments to ERROR_ARGS"
+        error = cls(*ERROR_ARGS.get(name, ("a problem",)))
+        back = pickle.loads(pickle.dumps(error))
+        assert type(back) is cls and str(back) == str(error) and back.args == error.args, name
+        assert vars(back) == vars(error), name
+
+
+def _raise_spec_error(path):
+    from fggrl.specs.learning import load_learning
+
+    load_learning(path)
+
+
+def test_a_spec_error_raised_in_a_worker_comes_back_as_itself(tmp_path):
+    from concurrent.futures import ProcessPoolExecutor
+
+    from fggrl.errors import SpecError
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[readings\n")
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        with pytest.raises(SpecError) as caught:
+            pool.submit(_raise_spec_error, str(bad)).result(timeout=60)
+    assert caught.value.file == str(bad)
+
+
+@pytest.mark.parametrize("content", [None, "[readings\n", "[readings]\nbogus = 1\n"])
+def test_benchmark_agents_checks_its_learning_spec_before_any_worker_starts(monkeypatch, capsys, tmp_path, content):
+    import fggrl.agents.benchmark as benchmark
+
+    spec = tmp_path / "learning.toml"
+    if content is not None:
+        spec.write_text(content)
+    monkeypatch.setattr(benchmark, "run_benchmark", lambda *a, **k: pytest.fail("the benchmark started"))
+    assert main(["benchmark", "agents", "--learning", str(spec), "--jobs", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(spec) in err and "Traceback" not in err
+
+
+def test_benchmark_agents_makes_the_plot_folder_and_checks_it_before_the_work(monkeypatch, capsys, tmp_path):
+    import fggrl.agents.benchmark as benchmark
+
+    (tmp_path / "file").write_text("")
+    monkeypatch.setattr(benchmark, "run_benchmark", lambda *a, **k: pytest.fail("the benchmark started"))
+    assert main(["benchmark", "agents", "--plot", str(tmp_path / "file" / "agents.png")]) == 2
+    assert "--plot" in capsys.readouterr().err
+    assert main(["benchmark", "agents", "--plot", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    monkeypatch.undo()
+    out = tmp_path / "logs" / "bench" / "agents.png"
+    assert main(["benchmark", "agents", "--seeds", "1", "--steps", "30", "--jobs", "1", "--json", "--plot",
+                 str(out)]) == 0
+    assert out.stat().st_size > 0 and '"seeds": 1' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["run", "--backend", "mujoco", "--steps", "2", "--no-plot"],
+                                  ["physics", "compare", "--samples", "3"],
+                                  ["robot-study", "--episodes", "1"]])
+def test_a_missing_mujoco_names_the_extra_in_one_line(monkeypatch, capsys, argv):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco raises ModuleNotFoundError
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install 'fggrl[physics]'" in err
+
+
+def test_each_extra_is_named_in_the_readme():
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    extras = tomllib.loads((root / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    readme = (root / "README.md").read_text()
+    assert {e for e in extras if f"fggrl[{e}]" not in readme} == set()
+
+
+def test_a_relative_path_missing_here_is_the_shipped_one_said_once(monkeypatch, tmp_path, capsys):
+    from fggrl.specs import paths
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(paths, "_said", set())
+    assert paths.user_path("specs/learning.toml") == paths.SPECS_DIR / "learning.toml"
+    assert paths.user_path("specs/learning.toml") == paths.SPECS_DIR / "learning.toml"
+    assert paths.user_path("machines") == paths.MACHINES_DIR
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"fggrl: specs/learning.toml is not in this folder; using the shipped "
+                   f"{paths.SPECS_DIR / 'learning.toml'} (fggrl init copies it here)",
+                   f"fggrl: machines is not in this folder; using the shipped {paths.MACHINES_DIR} "
+                   f"(fggrl init copies it here)"]
+    assert paths.user_path("specs/none.toml") == paths.Path("specs/none.toml")  # the loader names it as given
+    (tmp_path / "specs").mkdir()
+    (tmp_path / "specs" / "learning.toml").write_text("")
+    assert paths.user_path("specs/learning.toml") == paths.Path("specs/learning.toml")  # here first
+    assert capsys.readouterr().err == ""
+
+
+def test_init_refuses_to_overwrite_and_force_does(tmp_path, capsys):
+    assert main(["init", str(tmp_path)]) == 0
+    assert "fggrl run --experiment specs/experiments/paper-table1.toml" in capsys.readouterr().out
+    edited = tmp_path / "specs" / "ea308.toml"
+    edited.write_text("edited")
+    assert main(["init", str(tmp_path)]) == 2 and edited.read_text() == "edited"
+    assert main(["init", str(tmp_path), "--force"]) == 0 and edited.read_text() != "edited"
+
+
+def test_dips_counts_every_last_ten_step_once():
+    from fggrl.batch.dips import WINDOW, count_dips
+
+    setup = Setup.load()
+    d = count_dips(setup, 3, 1000)
+    for k in "AC":
+        assert sum(d.sources[k].values()) == 3 * WINDOW
+        assert sum(d.dips[k].values()) == sum(d.dip_sources[k].values()) <= 3 * WINDOW
+        assert all(m is None or m <= 6 for m in d.dips[k])
+    assert sum(d.cycles.values()) <= 3 and sum(d.e_failed.values()) <= 3
+
+
+def test_a_cycle_is_the_same_whichever_state_it_is_listed_from():
+    from hypothesis import given, strategies as st
+
+    from fggrl.batch.dips import canonical
+
+    @given(st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), min_size=1, max_size=6), st.integers(0, 5))
+    def check(cycle, k):
+        k %= len(cycle)
+        assert canonical(cycle[k:] + cycle[:k]) == canonical(cycle)
+
+    check()
+
+
+def test_every_png_says_what_it_shows_and_the_command_that_made_it(monkeypatch, tmp_path):
+    """Each figure a command writes: a title, every panel's axes labelled (units in the labels), a legend,
+    and the command in a footnote and in the PNG's metadata."""
+    from PIL import Image
+
+    import fggrl.figures as figures
+
+    saved = []
+    real = figures.save_png
+
+    def keep(fig, path, title, dpi=100, command=None):
+        saved.append((fig, real(fig, path, title, dpi, command)))
+        return saved[-1][1]
+
+    monkeypatch.setattr(figures, "save_png", keep)
+    monkeypatch.setattr("fggrl.batch.plots.save_png", keep)
+    monkeypatch.chdir(tmp_path)
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('name = "s"\nepisodes = 2\n[[vary]]\nkey = "learning.readings.p_u"\nvalues = ["max"]\n')
+    runs = [["run", "--steps", "30", "--out", "run.mcap"],
+            ["montecarlo", "--episodes", "3", "--jobs", "1", "--plots", "mc"],
+            ["sweep", str(sweep), "--jobs", "1", "--out", "sweep"],
+            ["benchmark", "agents", "--seeds", "1", "--steps", "30", "--jobs", "1", "--plot", "agents.png"]]
+    for argv in runs:
+        assert main(argv) == 0, argv
+    assert sorted(p.name for _, p in saved) == ["agents.png", "cycle-steps.png", "run.png", "success.png",
+                                                "sweep.png"]
+    for fig, path in saved:
+        meta = Image.open(path).text
+        assert meta["Title"] == fig.get_suptitle() != "", path
+        assert meta["Command"].startswith("fggrl ") and any(meta["Command"] == "fggrl " + " ".join(a)
+                                                              for a in runs), path
+        assert any(t.get_text() == meta["Command"] for t in fig.texts), path  # the footnote
+        panels = [ax for ax in fig.axes if ax.get_visible()]
+        assert all(ax.get_ylabel() for ax in panels if ax.get_subplotspec().is_first_col()), path
+        bottom = [ax for ax in panels if ax.get_subplotspec().is_last_row()]
+        assert bottom and all(ax.get_xlabel() for ax in bottom), path
+        assert fig.legends or any(ax.get_legend() for ax in panels), path
