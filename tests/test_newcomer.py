@@ -353,3 +353,28 @@ def test_every_png_says_what_it_shows_and_the_command_that_made_it(monkeypatch, 
         bottom = [ax for ax in panels if ax.get_subplotspec().is_last_row()]
         assert bottom and all(ax.get_xlabel() for ax in bottom), path
         assert fig.legends or any(ax.get_legend() for ax in panels), path
+
+
+def test_the_readmes_seed_0_figures_are_what_fggrl_run_gives():
+    """README.md, "Why the default run says success ... no": each figure it quotes, from the run itself."""
+    import re
+    from pathlib import Path
+
+    from fggrl.episode import epoch_records
+    from fggrl.runtime.runner import run_episode
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text[text.index("## Why the default run"):text.index("## Section 6")]
+    setup = Setup.load()
+    records = run_episode(setup, DEFAULT_SEED)
+    epochs = {e.name: e for e in setup.experiment.epochs}
+    tail = {k: epoch_records(records, epochs[k])[-10:] for k in "ACE"}
+    mean = {k: sum(r.margin for r in tail[k]) / 10 for k in "AC"}
+    assert f"A's last ten margins average {mean['A']:.2f} cm, C's {mean['C']:.2f} cm" in section
+    dips = {r.step: r.margin for r in tail["A"] if r.margin <= 6}
+    assert dips == {int(a): 5.5 for a in re.search(r"steps (\d+)\s+and (\d+) of A are at 5.5 cm", section).groups()} \
+        | {int(re.search(r"step (\d+) at 4.5", section).group(1)): 4.5}
+    assert {r.margin for r in tail["C"] if r.margin <= 6} == {4.5, 5.5}
+    resets = [r.step for r in tail["E"] if r.source == "reset"]
+    assert f"ends in a reset at steps {resets[0]} and {resets[-1]}" in section and len(resets) == 2
+    assert "`fggrl run` judges" in section and DEFAULT_SEED == 0
