@@ -1,13 +1,15 @@
 """The commands the documentation tells a reader to type, and how each runs small (tests/test_doc_commands.py).
 
 Every line of a code block of README.md and docs/*.md that starts with ``fggrl``, ``python``, ``.venv/bin/python``
-(or is a ``&&`` chain of them) is a documented command. ``tests/doc_commands.toml`` says how each runs small:
+(or ``$ `` and one of them, or a ``&&`` chain of them) is a documented command; a line fggrl prints
+(``fggrl run: interrupted ...``) is not. ``tests/doc_commands.toml`` says how each runs small:
 
 - ``[small]``: per command (``run``, ``benchmark agents``, ...), arguments appended to every documented use of it.
   argparse keeps the last value of an option, so ``--episodes 4`` after a documented ``--episodes 1000`` wins.
   Every command the docs use must have an entry (an empty list when it is small already).
 - ``[[line]]``: one documented line, by its text (comment and redirection removed): ``append`` adds arguments to
-  that line only; ``mode = "parse"`` (with ``why``) only parses it, for a command that serves until stopped or
+  that line only; ``write`` writes a patched copy of a shipped spec where the line runs; ``before`` runs fggrl
+  commands first (a log to look into); ``mode = "parse"`` (with ``why``) only parses it, for a command that serves until stopped or
   needs a robot; ``exit`` the code it is expected to exit with, with ``why``.
 - ``[setup]``: prefixes of install and test lines (``pip install``, ``python -m pytest``), which the install test and
   the CI run themselves.
@@ -84,12 +86,16 @@ def _code_lines(text: str):
 
 
 def is_command(text: str) -> bool:
+    """A line a reader types, not a line fggrl prints (``fggrl run: interrupted ...``, ``fggrl: ...``)."""
+    if re.match(r"fggrl(\s+[\w-]+)?:", text):
+        return False
     return bool(re.match(r"(fggrl|python3?|\.venv/bin/python|\. \.venv|pip)\b", text))
 
 
 def extract(path: Path) -> list[DocCommand]:
     out = []
     for n, raw in _code_lines(path.read_text()):
+        raw = raw.removeprefix("$ ")
         if not is_command(raw):
             continue
         for part in raw.split(" && "):

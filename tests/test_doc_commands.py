@@ -35,7 +35,7 @@ def test_every_documented_command_has_a_small_size_and_no_placeholder():
     stale = [e["text"] for e in SPEC.get("line", []) if e["text"] not in texts]
     assert not stale, f"[[line]] entries of tests/doc_commands.toml that no doc shows any more: {stale}"
     for e in SPEC.get("line", []):
-        assert set(e) <= {"text", "append", "write", "mode", "why", "exit"}, e
+        assert set(e) <= {"text", "append", "write", "before", "mode", "why", "exit"}, e
         assert e.get("mode", "run") in ("run", "parse") and (("mode" not in e and "exit" not in e) or e.get("why"))
     dc.writes(SPEC)  # every write patches keys that exist, one text per path
 
@@ -98,7 +98,7 @@ def _folder(path, repository: bool):
 def _plan(c: dc.DocCommand) -> dict:
     argv, entry = dc.small_argv(c, SPEC)
     return {"where": c.where, "text": c.text, "argv": argv, "mode": entry.get("mode", "run"),
-            "exit": entry.get("exit", 0)}
+            "exit": entry.get("exit", 0), "before": entry.get("before", [])}
 
 
 # Runs in this process (from the repository) and in a plain install's process (from another folder): each line
@@ -124,6 +124,9 @@ def run_line(plan):
                 if absent:
                     code, problem = 2, f"names files that do not exist: {absent}"
             else:
+                for before in plan["before"]:  # what the line needs first, e.g. a log to look into
+                    if main(before) != 0:
+                        raise RuntimeError(f"the line's `before` failed: fggrl {' '.join(before)}")
                 code = main(plan["argv"])
         except SystemExit as exc:
             code = exc.code if isinstance(exc.code, int) else 2
