@@ -41,9 +41,9 @@ def fig4_figure(records: list[StepRecord], epochs, title: str = "", min_margin_c
         (f"(b) avg reward, last {WINDOW}", rolling_mean([r.reward for r in records])),
         ("(c) margin (cm)", margins),
         (f"(d) avg margin, last {WINDOW} (cm)", rolling_mean(margins)),
-        ("(e) memorized states (count)", [r.memorized_states for r in records]),
-        (f"(f) avg utilization, last {WINDOW} (fraction)", rolling_mean(used)),
-        ("(g) speed (units/iteration)", [r.v_used for r in records]),
+        ("(e) memorized states\n(count)", [r.memorized_states for r in records]),
+        (f"(f) avg utilization,\nlast {WINDOW} (fraction)", rolling_mean(used)),
+        ("(g) speed\n(units/iteration)", [r.v_used for r in records]),
     ]
     first, last = (steps[0], steps[-1]) if steps else (1, 1)
     shown = [e for e in epochs if e.first_step <= last and e.last_step >= first]
@@ -63,7 +63,8 @@ def fig4_figure(records: list[StepRecord], epochs, title: str = "", min_margin_c
     _falls(axes[2], records)
     handles, labels = axes[2].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=7, frameon=False)
+        fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.008), ncol=4, fontsize=7,
+                   frameon=False)  # clear of the command at the foot (fggrl.figures)
     for e in shown:
         lo, hi = max(e.first_step, first), min(e.last_step, last)
         axes[0].text((lo + hi) / 2, 1.02, e.name, transform=axes[0].get_xaxis_transform(), ha="center", fontsize=8)
