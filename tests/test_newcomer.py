@@ -378,3 +378,16 @@ def test_the_readmes_seed_0_figures_are_what_fggrl_run_gives():
     resets = [r.step for r in tail["E"] if r.source == "reset"]
     assert f"ends in a reset at steps {resets[0]} and {resets[-1]}" in section and len(resets) == 2
     assert "`fggrl run` judges" in section and DEFAULT_SEED == 0
+
+
+def test_run_and_log_export_make_their_output_folders(tmp_path, capsys):
+    log = tmp_path / "new" / "dir" / "x.mcap"
+    assert main(["run", "--steps", "2", "--no-plot", "--out", str(log)]) == 0 and log.stat().st_size > 0
+    csv = tmp_path / "new2" / "x.csv"
+    assert main(["log", "export", str(log), "--topic", "/fggrl/step", "--csv", "-o", str(csv)]) == 0
+    assert csv.read_text().count("\n") == 3  # a header and the two steps
+    capsys.readouterr()
+    (tmp_path / "file").write_text("")
+    assert main(["run", "--steps", "2", "--no-plot", "--out", str(tmp_path / "file" / "x.mcap")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out" in err

@@ -161,7 +161,12 @@ def _run(args, stops) -> int:
     setup = Setup.load(args.experiment, args.robot, args.learning)
     machines = load_machines(*machine_files(args.machines)) if args.machines else load_machines()
     steps = args.steps or setup.experiment.total_steps
-    out = Path(args.out) if args.out else _default_out(setup.experiment.name, args.seed)
+    if args.out:
+        from fggrl.specs.paths import output_file
+
+        out = output_file(args.out, "--out")  # its folder made and checked before the run
+    else:
+        out = _default_out(setup.experiment.name, args.seed)
     t0 = time.perf_counter()
     command = _command(args, setup, steps)
     recorder = Recorder()

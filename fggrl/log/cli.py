@@ -56,6 +56,10 @@ def _export(args) -> int:
         raise UsageError("--out DIR goes with --all; for one topic use -o FILE")
     if args.format == "parquet" and args.topic and not args.output:
         raise UsageError("parquet is binary: give the file with -o FILE")
+    if args.output is not None:
+        from fggrl.specs.paths import output_file
+
+        output_file(args.output, "-o")  # its folder made and checked before the log is read
     if args.all:
         written, log = export_all(args.log, args.format, args.out)
         for topic, path, n in written:
