@@ -189,6 +189,35 @@ def writes(spec: dict) -> dict[str, str]:
     return out
 
 
+TIMING = re.compile(r"(?<![\w.])\d[\d,.]*\s?(s|ms|min|minutes|seconds)\b(?!_)")
+DATE = re.compile(r"\b20\d\d-\d\d-\d\d\b")
+
+
+def undated_timings(path: Path, exempt: list[str] = ()) -> list[str]:
+    """Timings of the prose of ``path`` (code left out) with no date in their paragraph or the two before;
+    a timing inside one of the ``exempt`` phrases on its line (a limit, not a measurement) is left out."""
+    code = {n for n, _ in _code_lines(path.read_text())}
+    blocks, current = [], []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            if current:
+                blocks.append(current)
+            current = []
+        elif n not in code and not FENCE.match(line):
+            current.append((n, line))
+    blocks.append(current)
+    out = []
+    for i, block in enumerate(blocks):
+        near = " ".join(line for b in blocks[max(0, i - 2):i + 1] for _, line in b)
+        for n, line in block:
+            for m in TIMING.finditer(re.sub(r"`[^`]*`", "", line)):
+                if any(m.group(0) in p and p in line for p in exempt):
+                    continue
+                if not DATE.search(near):
+                    out.append(f"{path.relative_to(ROOT)}:{n}: {m.group(0)!r}")
+    return out
+
+
 def reference_text() -> str:
     """docs/commands.md: every command's --help, as the parser prints it 100 columns wide."""
     from fggrl.cli import build_parser

@@ -206,3 +206,20 @@ def test_the_command_reference_is_current_and_every_option_is_in_the_docs():
     missing = sorted({f"{cmd} {a.option_strings[-1]}" for cmd, a in _options()
                       if not any(o in text for o in a.option_strings)})
     assert not missing, missing
+
+
+@pytest.mark.parametrize("page", SPEC["dated_timings"])
+def test_each_timing_a_page_quotes_says_when_it_was_taken(page):
+    assert (ROOT / page).exists(), page
+    undated = dc.undated_timings(ROOT / page, SPEC.get("not_timings", []))
+    assert not undated, f"give these timings their command, machine and date: {undated}"
+
+
+def test_an_undated_timing_is_found_and_a_dated_one_is_not(tmp_path, monkeypatch):
+    monkeypatch.setattr(dc, "ROOT", tmp_path)
+    page = tmp_path / "p.md"
+    page.write_text("Intro.\n\nIt takes 3.2 s on two cores.\n\nAt most 60 s, a limit.\n\n"
+                    "    fggrl run   # 9 s in a code line\n\nMeasured on 2026-12-20 with `bench/x.py`:\n\n"
+                    "| a | 12 ms |\n")
+    assert dc.undated_timings(page) == ["p.md:3: '3.2 s'", "p.md:5: '60 s'"]
+    assert dc.undated_timings(page, ["At most 60 s"]) == ["p.md:3: '3.2 s'"]
