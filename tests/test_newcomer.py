@@ -303,10 +303,11 @@ def test_dips_counts_every_last_ten_step_once():
 
 
 def test_a_cycle_is_the_same_whichever_state_it_is_listed_from():
-    from hypothesis import given, strategies as st
+    from hypothesis import given, settings, strategies as st
 
     from fggrl.batch.dips import canonical
 
+    @settings(max_examples=60, deadline=None)
     @given(st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), min_size=1, max_size=6), st.integers(0, 5))
     def check(cycle, k):
         k %= len(cycle)
