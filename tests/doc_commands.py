@@ -250,6 +250,50 @@ def _reference(parser) -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
+def named_files(argv: list[str]) -> list[str]:
+    """The spec and machine files a line names (its arguments that end in .toml, and --machines)."""
+    return [b for a, b in zip(["", *argv], argv) if b.endswith(".toml") or a == "--machines"]
+
+
+def run_line(plan: dict) -> dict:
+    """Parse or run one planned line (tests/test_doc_commands.py) through fggrl.cli.main, in this process and
+    the current folder: its exit code, and any traceback. The plain-install test runs this in the installed
+    package's process, so it imports nothing but fggrl."""
+    import contextlib
+    import io
+    import traceback
+
+    from fggrl.cli import build_parser, main
+    from fggrl.specs.paths import user_path
+
+    out, err = io.StringIO(), io.StringIO()
+    code, problem = None, ""
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            if plan["mode"] == "parse":
+                build_parser().parse_args(plan["argv"])
+                code = 0
+                absent = [f for f in named_files(plan["argv"]) if not user_path(f).exists()]
+                if absent:
+                    code, problem = 2, f"names files that do not exist: {absent}"
+            else:
+                for before in plan["before"]:  # what the line needs first, e.g. a log to look into
+                    if main(before) != 0:
+                        raise RuntimeError(f"the line's `before` failed: fggrl {' '.join(before)}")
+                code = main(plan["argv"])
+        except SystemExit as exc:
+            code = exc.code if isinstance(exc.code, int) else 2
+        except BaseException as exc:
+            if type(exc) is KeyboardInterrupt:  # the person running the tests pressed Ctrl-C
+                raise
+            code, problem = "traceback", traceback.format_exc()
+    err = err.getvalue()
+    if "Traceback (most recent call last)" in err:
+        problem += err
+    return {"where": plan["where"], "text": plan["text"], "code": code, "expected": plan["exit"],
+            "problem": problem, "stderr": err[-2000:]}
+
+
 if __name__ == "__main__":
     sys.path.insert(0, str(ROOT))
     REFERENCE.write_text(reference_text())

@@ -5,13 +5,8 @@ of every command is named, with its default, in the docs (docs/commands.md, gene
 tests/doc_commands.py finds the commands; tests/doc_commands.toml says how each runs small.
 """
 
-import contextlib
-import io
 import json
-import os
 import re
-import sys
-import traceback
 
 import pytest
 
@@ -101,46 +96,6 @@ def _plan(c: dc.DocCommand) -> dict:
             "exit": entry.get("exit", 0), "before": entry.get("before", [])}
 
 
-# Runs in this process (from the repository) and in a plain install's process (from another folder): each line
-# parsed, or run through fggrl.cli.main, its exit code and any traceback kept. Stand-alone: it imports only fggrl.
-DRIVER = r'''
-import contextlib, io, json, traceback
-from fggrl.cli import build_parser, main
-from fggrl.specs.paths import user_path
-
-def named_files(argv):
-    """The spec and machine files a line names (its arguments that end in .toml, and --machines)."""
-    return [b for a, b in zip(["", *argv], argv) if b.endswith(".toml") or a == "--machines"]
-
-def run_line(plan):
-    out, err = io.StringIO(), io.StringIO()
-    code, problem = None, ""
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            if plan["mode"] == "parse":
-                build_parser().parse_args(plan["argv"])
-                code = 0
-                absent = [f for f in named_files(plan["argv"]) if not user_path(f).exists()]
-                if absent:
-                    code, problem = 2, f"names files that do not exist: {absent}"
-            else:
-                for before in plan["before"]:  # what the line needs first, e.g. a log to look into
-                    if main(before) != 0:
-                        raise RuntimeError(f"the line's `before` failed: fggrl {' '.join(before)}")
-                code = main(plan["argv"])
-        except SystemExit as exc:
-            code = exc.code if isinstance(exc.code, int) else 2
-        except BaseException:
-            code, problem = "traceback", traceback.format_exc()
-    err = err.getvalue()
-    if "Traceback (most recent call last)" in err:
-        problem += err
-    return {"where": plan["where"], "text": plan["text"], "code": code, "expected": plan["exit"],
-            "problem": problem, "stderr": err[-2000:]}
-'''
-exec(DRIVER)  # noqa: S102 -- the same code as the installed process runs
-
-
 def _failures(results) -> list[str]:
     return [f"{r['where']}: {r['text']}\n  exit {r['code']} (expected {r['expected']})\n  {r['problem'] or r['stderr']}"
             for r in results if r["code"] != r["expected"] or r["problem"]]
@@ -154,14 +109,15 @@ def repository_folder(tmp_path_factory):
 @pytest.mark.parametrize("command", UNIQUE, ids=[f"{c.where} {' '.join(c.argv[:2])}" for c in UNIQUE])
 def test_documented_command_runs_small_from_the_repository(command, repository_folder, monkeypatch):
     monkeypatch.chdir(repository_folder)
-    result = run_line(_plan(command))  # noqa: F821 -- defined by DRIVER
+    result = dc.run_line(_plan(command))
     assert not _failures([result]), _failures([result])[0]
 
 
 def test_documented_commands_run_small_after_a_plain_install_from_another_folder(installed, tmp_path):
     folder = _folder(tmp_path / "elsewhere", repository=False)
     plans = [_plan(c) for c in UNIQUE]
-    code = DRIVER + "\nplans = json.loads(sys.argv[1])\nprint(json.dumps([run_line(p) for p in plans]))"
+    code = (f"sys.path.append({str(ROOT / 'tests')!r}); import json, doc_commands; "
+            "print(json.dumps([doc_commands.run_line(p) for p in json.loads(sys.argv[1])]))")
     done = python(installed, folder, code, json.dumps(plans), timeout=300)
     assert done.returncode == 0, done.stderr[-3000:]
     results = json.loads(done.stdout.strip().splitlines()[-1])
