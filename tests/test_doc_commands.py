@@ -179,3 +179,19 @@ def test_an_undated_timing_is_found_and_a_dated_one_is_not(tmp_path, monkeypatch
                     "| a | 12 ms |\n")
     assert dc.undated_timings(page) == ["p.md:3: '3.2 s'", "p.md:5: '60 s'"]
     assert dc.undated_timings(page, ["At most 60 s"]) == ["p.md:3: '3.2 s'"]
+
+
+def test_the_extraction_and_the_runner_catch_a_stale_line(tmp_path, monkeypatch):
+    monkeypatch.setattr(dc, "ROOT", tmp_path)
+    page = tmp_path / "p.md"
+    page.write_text("Text fggrl run here is prose.\n\n    fggrl state 3-0-3-0-3-3 --speedy 2   # a renamed option\n"
+                    "    fggrl verify > v.txt\n\n```\n$ fggrl optimum --speed 2\nfggrl optimum: printed, not typed\n```\n\n"
+                    "```toml\nfggrl = 1\n```\n")
+    found = dc.extract(page)
+    assert [(c.line, c.argv) for c in found] == [(3, ["state", "3-0-3-0-3-3", "--speedy", "2"]), (4, ["verify"]),
+                                                 (7, ["optimum", "--speed", "2"])]
+    monkeypatch.chdir(tmp_path)
+    plans = [{"where": c.where, "text": c.text, "argv": c.argv, "mode": "run", "exit": 0, "before": []}
+             for c in found]
+    assert [dc.run_line(p)["code"] for p in plans] == [2, 0, 0]
+    assert _failures([dc.run_line(plans[0])])
