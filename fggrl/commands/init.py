@@ -6,7 +6,8 @@ from __future__ import annotations
 def add_parsers(sub) -> None:
     p = sub.add_parser("init", help="copy the shipped specs/ and machines/ into FOLDER for editing",
                        description="Copy the shipped specs/ and machines/ into FOLDER (default: the current "
-                                   "folder). Commands run there find the copies first: edit them and name them.")
+                                   "folder), to edit them. Commands run there use the copies they are given "
+                                   "(specs/..., machines); the copies name each other.")
     p.add_argument("folder", nargs="?", default=".", metavar="FOLDER",
                    help="where specs/ and machines/ go (default: the current folder, .)")
     p.add_argument("--force", action="store_true", help="overwrite files already there (default: refuse)")
@@ -39,7 +40,7 @@ def run(args) -> int:
         target.write_bytes(Path(source).read_bytes())
     where = "" if folder == Path(".") else f"cd {folder} && "
     print(f"copied {len(files)} files into {folder / 'specs'} and {folder / 'machines'}.\n"
-          f"Edit them, then name them; a command run in {folder} finds these copies first:\n"
+          f"Edit them, then name them (a command given no spec uses the shipped one); run in {folder}:\n"
           f"    {where}fggrl run --experiment specs/experiments/paper-table1.toml --machines machines\n"
           f"    {where}fggrl montecarlo --learning specs/learning.toml --episodes 200\n"
           f"An experiment names its robot and learning specs relative to specs/, so an edited specs/learning.toml\n"
