@@ -37,8 +37,10 @@ def test_flipped_bytes_are_located_and_the_rest_recovered(good_log, tmp_path, ca
     bad = tmp_path / "flipped.mcap"
     bad.write_bytes(bytes(data))
     code, out, err = run(capsys, "check", str(bad))
-    assert code == 0 and "recovered" in out
-    assert "byte" in out  # says where the damage is
+    # a closed log with a damaged chunk inside is a failure, named where it stands; the audit reads on after it
+    assert code == 1 and "readable: a record cannot be read: the CHUNK record at byte" in out
+    assert "1 damaged record skipped, reading went on" in out
+    assert f"in {500 - 1} steps" in out or "in 499 steps" in out or "in 498 steps" in out
 
 
 @pytest.mark.parametrize("content,expect", [(b"", "empty"), (b"hello, not a log\n" * 10, "not an MCAP file")])

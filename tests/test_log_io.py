@@ -289,7 +289,7 @@ def test_every_truncation_recovers_a_prefix(small_log, tmp_path):
     assert len(set(counts)) > 5  # the chunks really are small
 
 
-def test_every_flipped_byte_is_noticed_and_what_precedes_it_recovered(small_log, tmp_path):
+def test_every_flipped_byte_is_noticed_and_every_other_record_recovered(small_log, tmp_path):
     data, messages = small_log
     for at in range(0, len(data), 3):
         damaged = bytearray(data)
@@ -299,7 +299,8 @@ def test_every_flipped_byte_is_noticed_and_what_precedes_it_recovered(small_log,
         except LogError:
             continue
         assert not log.complete, f"flip at byte {at} went unnoticed"
-        assert log.messages == messages[:len(log.messages)]
+        originals = iter(messages)  # what is read is the original messages in order, the damaged record left out
+        assert all(any(m == o for o in originals) for m in log.messages), f"flip at byte {at}"
 
 
 def test_a_damaged_chunk_is_located(small_log, tmp_path):
@@ -308,8 +309,8 @@ def test_a_damaged_chunk_is_located(small_log, tmp_path):
     damaged = data[:at] + bytes([data[at] ^ 0xFF]) + data[at + 1:]
     log = read_bytes(tmp_path, damaged)
     assert 0 < len(log.messages) < len(messages)
-    assert log.recovered.startswith(f"recovered {len(log.messages)} messages from a damaged file: ")
-    assert f"of {len(data)}" in log.recovered
+    assert log.recovered.startswith("1 damaged record skipped, reading went on after each (the CHUNK record at byte")
+    assert f"of {len(data)}" in log.recovered and log.damage and log.messages[-1] == messages[-1]
 
 
 @pytest.mark.parametrize("content, complaint", [

@@ -18,6 +18,7 @@ from fggrl.errors import FggrlError
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.seal import Seal, step_text
+from fggrl.log.reader import Undecodable
 from fggrl.log.validate import Validator
 from fggrl.model.geometry import EPS, state_margin
 from fggrl.model.state import INITIAL_STATE, encode, fmt
@@ -25,6 +26,8 @@ from fggrl.model.stepping import leg_move_name, touchdown_of
 
 RULES = {
     "specs": "the specs the log stores load, and every number in them is finite",
+    "readable": "every record of the log can be read: a damaged record is named by topic and byte, and the audit "
+                "goes on after it",
     "schema": "every record fits its topic's schema (fggrl.log.topics)",
     "records": "a log holds steps; each step has one step record; steps come in order, none twice",
     "end": "the run's end event is last and closes exactly the step records the log holds (count and digest)",
@@ -136,8 +139,13 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
         rep.notes.append("reading fall_distributes_reward is on: reward shares of falls are not audited")
     audit = _LogAudit(setup, contents.metadata.get("backend", "sim") == "sim", rep)
     for topic, _, msg in contents.messages:
-        audit.take(topic, msg)
-    audit.finish(contents.complete)
+        if type(msg) is Undecodable:
+            audit.lost(msg)
+        else:
+            audit.take(topic, msg)
+    if contents.cut_short:
+        rep.violations.append(Violation(None, None, "readable", contents.cut_short))
+    audit.finish(contents.complete or contents.closed)
     return rep
 
 
@@ -150,6 +158,29 @@ class _LogAudit:
         self.seal = Seal()  # of the step records read so far
         self.closing = None  # the /fggrl/run event that ended the run
         self.key, self.group, self.broken = None, [], False  # the step whose events are being gathered
+        self.gap = self.gap_next = False  # a record of the step being gathered (of the next one) could not be read
+        self.table_lost = self.table_lost_next = False  # ... and it may have been an update of the utility table
+
+    def lost(self, record: Undecodable) -> None:
+        """A record that could not be read: a violation where it stands; the step it belongs to is not
+        judged (its other records are), and the audit takes up again at the next step."""
+        rep, key = self.rep, self.key
+        rep.events += 1
+        if record.topic:
+            rep.topics[record.topic] += 1
+        episode, step = key if key is not None else (None, None)
+        what = f"a {record.topic} record" if record.topic else "a record"
+        rep.violations.append(Violation(episode, step, "readable", f"{what} cannot be read: {record.reason}"))
+        if record.topic is not None and record.topic not in AUDITED:
+            return  # no rule reads it
+        after_step = any(t == T.STEP for t, _ in self.group)
+        table = record.topic in (None, T.UTILITY, T.STEP)
+        if record.topic is None or not after_step:
+            self.gap = True  # a chunk's worth may hold this step's records and the next one's
+            self.table_lost |= table
+        if record.topic is None or after_step:
+            self.gap_next = True  # the step record is this step's last: what follows it is the next step's
+            self.table_lost_next |= table
 
     def take(self, topic: str, msg: dict) -> None:
         rep = self.rep
@@ -188,6 +219,8 @@ class _LogAudit:
                 return
             self._flush(last=False)
             self.key, self.group, self.broken = k, [], False
+            self.gap, self.gap_next = self.gap_next, False
+            self.table_lost, self.table_lost_next = self.table_lost_next, False
         self.group.append((topic, msg))
 
     def finish(self, complete: bool) -> None:
@@ -197,6 +230,9 @@ class _LogAudit:
             ended = f" (the run's {closing['event']}: {closing['detail']})" if closing else ""
             rep.violations.append(Violation(None, None, "records", f"the log holds no step{ended}: there is "
                                                                    "nothing to check"))
+        if closing is not None and closing["event"] == "interrupted":
+            rep.notes.append(f"the run was interrupted at step {closing['steps']} ({closing['detail']}): checked "
+                             "up to there")
         if complete and closing is None:
             rep.violations.append(Violation(None, None, "end", "the file is complete but the run has no end event"))
         elif closing is None:
@@ -212,6 +248,8 @@ class _LogAudit:
         records = [m for t, m in self.group if t == T.STEP]
         if self.broken:
             ep.stop(step, rep)
+        elif self.gap:
+            ep.resume_after(step, self.group, self.table_lost, rep)
         elif not records:
             if last and (self.closing is None or self.closing["event"] != "end"):
                 rep.notes.append(f"episode {episode} step {step} has events but no step record (the run stopped "
@@ -257,6 +295,7 @@ class _EpisodeAudit:
         self.speed_command = None  # the last /fggrl/speed command
         self.machine = None  # the supervisor's state after its last transition
         self.stopped = None  # the step after which the rules are not audited
+        self.gap = False  # the previous step's record could not be read: continuity cannot be judged
 
     def stop(self, step: int, rep: Report) -> None:
         """A record of ``step`` is unreadable: what follows cannot be judged against it."""
@@ -264,6 +303,34 @@ class _EpisodeAudit:
             self.stopped = step
             rep.notes.append(f"episode {self.episode}: the rules are not audited from step {step} on, "
                              "where a record is missing or does not fit its schema")
+
+    def resume_after(self, step: int, events: list[tuple[str, dict]], table_lost: bool, rep: Report) -> None:
+        """A record of ``step`` could not be read: its rules are not judged, but what the next step
+        starts from is taken from the records that remain, so the audit goes on after it (the utility
+        table's rebuild only if no update of it can have been lost)."""
+        if self.stopped is not None:
+            return
+        rep.notes.append(f"episode {self.episode} step {step} is not judged: a record of it cannot be read")
+        if table_lost and self.utilities is not None:
+            self.utilities = None
+            rep.notes.append(f"episode {self.episode}: utility-table is not audited from step {step} on, where an "
+                             "update of the table may be among the records that cannot be read")
+        g = defaultdict(list)
+        for topic, msg in events:
+            g[topic].append(msg)
+        for msg in g.get(T.SPEED, []):
+            self.speed_command = msg["v_commanded"]
+        for msg in g.get(T.SUPERVISOR, []):
+            self.machine = msg["dest"]
+        rec = g[T.STEP][0] if g.get(T.STEP) else None
+        if self.utilities is not None and rec is not None:
+            self.utilities.step(rec, g.get(T.UTILITY, []))  # a lost update shows as a violation later
+        if rec is None:
+            self.gap = True  # the next step's start cannot be compared with this one's end
+        else:
+            self.prev, self.gap = rec, False
+            if rec["legs"] == "five" and not self.five:
+                self.five, self.v_cmd = True, self.exp.epoch_at(rec["step"]).speed
 
     def step(self, events: list[tuple[str, dict]]) -> list[Violation]:
         """Audit one step from its events, in file order."""
@@ -285,10 +352,13 @@ class _EpisodeAudit:
         # continuity and schedule
         expect_state = tuple(self.prev["next"]) if self.prev else INITIAL_STATE
         expect_step = self.prev["step"] + 1 if self.prev else 1
-        if rec["step"] != expect_step:
-            bad("continuity", f"step {rec['step']} follows step {expect_step - 1}")
-        if state != expect_state:
-            bad("continuity", f"starts at {fmt(state)}, the previous step ended at {fmt(expect_state)}")
+        if self.gap:  # the step before this one is lost: take up from here
+            self.gap = False
+        else:
+            if rec["step"] != expect_step:
+                bad("continuity", f"step {rec['step']} follows step {expect_step - 1}")
+            if state != expect_state:
+                bad("continuity", f"starts at {fmt(state)}, the previous step ended at {fmt(expect_state)}")
         epoch = self.exp.epoch_at(rec["step"])
         if rec["epoch"] != epoch.name:
             bad("schedule", f"epoch {rec['epoch']!r}, the experiment says {epoch.name!r}")
@@ -378,7 +448,7 @@ class _EpisodeAudit:
                     bad("fall", f"fell attempting {fmt(f['attempted'], deficient=deficient)}, which is stable ({m} cm)")
             if rec["source"] != "reset" and (margin is None or margin < self.robot.min_margin_cm - EPS):
                 bad("fall", f"P(n+1) {fmt(nxt, deficient=deficient)} is unstable but no fall was recorded")
-        for detail in self.utilities.step(rec, g.get(T.UTILITY, [])):
+        for detail in self.utilities.step(rec, g.get(T.UTILITY, [])) if self.utilities is not None else ():
             bad("utility-table", detail)
         self.prev = rec
         return out

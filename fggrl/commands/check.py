@@ -25,7 +25,7 @@ def run(args) -> int:
     if args.log is None:
         raise UsageError("check needs a LOG to audit (or --rules to list the rules)")
     t0 = time.perf_counter()
-    contents = stream_log(args.log)
+    contents = stream_log(args.log, marks=True)  # a damaged record is judged where it stands
     report = check_contents(contents)  # reads the log as it goes: what was lost is known at the end
     dt = time.perf_counter() - t0
     if contents.recovered:

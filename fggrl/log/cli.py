@@ -33,7 +33,8 @@ def add_parsers(subparsers) -> None:
     fmt = p.add_mutually_exclusive_group(required=True)
     fmt.add_argument("--format", choices=FORMATS, help="csv, jsonl or parquet (pip install 'fggrl[parquet]')")
     fmt.add_argument("--csv", dest="format", action="store_const", const="csv", help="the same as --format csv")
-    p.add_argument("-o", "--output", metavar="FILE", help="--topic: write to FILE instead of standard output")
+    p.add_argument("-o", "--output", metavar="FILE", help="--topic: write to FILE instead of standard output "
+                                                           "(- is standard output)")
     p.add_argument("--out", metavar="DIR", help="--all: the folder to write into (created if need be)")
     p.set_defaults(func=_export)
 
@@ -54,7 +55,8 @@ def _export(args) -> int:
         raise UsageError("--all writes one file per topic: give the folder with --out DIR")
     if args.topic and args.out:
         raise UsageError("--out DIR goes with --all; for one topic use -o FILE")
-    if args.format == "parquet" and args.topic and not args.output:
+    to_stdout = args.output in (None, "-")
+    if args.format == "parquet" and args.topic and to_stdout:
         raise UsageError("parquet is binary: give the file with -o FILE")
     if args.all:
         written, log = export_all(args.log, args.format, args.out)
@@ -63,7 +65,7 @@ def _export(args) -> int:
         _warn_if_partial(log)
         return 0
     log = stream_log(args.log, topics={args.topic})  # only this topic is decoded, and only it is held
-    if args.output is None:
+    if to_stdout:
         try:
             (write_csv if args.format == "csv" else write_jsonl)(log, args.topic, sys.stdout)
             sys.stdout.flush()

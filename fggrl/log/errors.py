@@ -1,4 +1,4 @@
-"""The one error the log layer raises: a log that cannot be written or read, in one line."""
+"""The errors the log layer raises: a log that cannot be written or read, in one line."""
 
 from fggrl.errors import FggrlError
 
@@ -7,3 +7,10 @@ class LogError(FggrlError):
     """A log file that is missing, damaged, foreign, or cannot be written; the message names the file."""
 
     exit_code = 1
+
+
+class NotALogFile(LogError):
+    """What was given as a log is no file one can read whole (a folder, a FIFO, a device), or a log holds
+    what a command cannot take (a seed that is not a whole number): the user's input, refused at once."""
+
+    exit_code = 2

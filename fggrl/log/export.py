@@ -17,6 +17,7 @@ holds that one topic. So memory stays flat in the log's length, whatever the for
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import sys
@@ -24,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Iterator
 
 from fggrl.log.errors import LogError
+from fggrl.outputs import refuse_input_as_output, replacing, write_replacing
 
 if TYPE_CHECKING:  # the reader loads the MCAP library; the command line needs only FORMATS
     from fggrl.log.reader import LogContents
@@ -159,7 +161,7 @@ def write_parquet(log: LogContents, topic: str, path) -> int:
     except (pa.ArrowException, TypeError) as e:
         raise LogError(f"cannot write {topic} as parquet, column {c}: {e}") from None
     try:
-        pq.write_table(pa.table(table), str(path))
+        write_replacing(path, lambda where: pq.write_table(pa.table(table), str(where)))
     except OSError as e:
         raise LogError(f"cannot write {path}: {e}") from None
     unnamed.warn()
@@ -174,9 +176,11 @@ def _parquet_value(value):
 def export(log: LogContents, topic: str, fmt: str, path) -> int:
     """Write ``topic`` to the file ``path`` in ``fmt``; the number of rows."""
     if fmt == "parquet":
+        refuse_input_as_output(path, log.path)
         return write_parquet(log, topic, path)
+    refuse_input_as_output(path, log.path)
     try:
-        with open(path, "w", newline="", encoding="utf-8") as out:
+        with replacing(path, "w", newline="", encoding="utf-8") as out:
             return (write_csv if fmt == "csv" else write_jsonl)(log, topic, out)
     except OSError as e:
         raise LogError(f"cannot write {path}: {e.strerror or e}") from None
@@ -205,25 +209,24 @@ def export_all(path, fmt: str, folder) -> tuple[list[tuple[str, Path, int]], Log
             pass
         return [(t, folder / file_name(t, fmt), export(stream_log(path, topics={t}), t, fmt, folder / file_name(t, fmt)))
                 for t in sorted(survey.schemas)], survey
-    log, files, rows = stream_log(path), {}, {}
+    log, rows = stream_log(path), {}
+    with contextlib.ExitStack() as files:  # each file renamed into place once every topic is written
+        def open_rows(topic: str):
+            where = folder / file_name(topic, fmt)
+            refuse_input_as_output(where, path)
+            try:
+                out = files.enter_context(replacing(where, "w", newline="", encoding="utf-8"))
+            except OSError as e:
+                raise LogError(f"cannot write {where}: {e.strerror or e}") from None
+            rows[topic] = _ROWS[fmt](log, topic, out)
+            return rows[topic]
 
-    def open_rows(topic: str):
-        where = folder / file_name(topic, fmt)
         try:
-            files[topic] = open(where, "w", newline="", encoding="utf-8")
+            for t, ns, m in log.messages:
+                (rows.get(t) or open_rows(t)).add(ns, m)
+            for t in sorted(set(log.schemas) - set(rows)):  # topics with no message: their header alone
+                open_rows(t)
+            written = [(t, folder / file_name(t, fmt), rows[t].close()) for t in sorted(rows)]
         except OSError as e:
-            raise LogError(f"cannot write {where}: {e.strerror or e}") from None
-        rows[topic] = _ROWS[fmt](log, topic, files[topic])
-        return rows[topic]
-
-    try:
-        for t, ns, m in log.messages:
-            (rows.get(t) or open_rows(t)).add(ns, m)
-        for t in sorted(set(log.schemas) - set(rows)):  # topics with no message: their header alone
-            open_rows(t)
-        return [(t, folder / file_name(t, fmt), rows[t].close()) for t in sorted(rows)], log
-    except OSError as e:
-        raise LogError(f"cannot write into {folder}: {e.strerror or e}") from None
-    finally:
-        for f in files.values():
-            f.close()
+            raise LogError(f"cannot write into {folder}: {e.strerror or e}") from None
+    return written, log

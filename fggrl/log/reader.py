@@ -1,9 +1,13 @@
 """Read an fggrl log robustly: a truncated or damaged file yields every message before the damage.
 
-Records are read in file order with mcap's StreamReader, one well-framed record at a time, so a
-cut or a flipped byte stops the reading at that record and is described in ``recovered``. Chunk,
+Records are read in file order with mcap's StreamReader, one well-framed record at a time. A cut
+stops the reading at the record it falls in. A damaged record whose frame holds (a chunk failing
+its CRC, a message that is not JSON, a record mcap cannot parse) is skipped and reading goes on
+after it; each is described in ``recovered`` and listed in ``damage``, and with ``marks=True`` the
+stream also yields an ``Undecodable`` in its place, so an audit knows where it was. Chunk,
 attachment, data-section and summary CRCs are all checked. Files that cannot be read at all
-(missing, empty, not MCAP, written by another program) raise LogError with a one-line reason.
+(missing, empty, not a regular file, not MCAP, written by another program) raise LogError with a
+one-line reason.
 
 ``read_log`` holds every message in memory; ``stream_log`` yields them one at a time, so that a
 reader which keeps only what it needs (``fggrl check``, ``fggrl replay``) runs in memory that does not
@@ -14,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import struct
 import zlib
 from collections import deque
@@ -30,12 +35,23 @@ from mcap.data_stream import ReadDataStream
 from mcap.stream_reader import StreamReader, get_chunk_data_stream
 from mcap.writer import MCAP0_MAGIC
 
-from fggrl.log.errors import LogError
+from fggrl.log.errors import LogError, NotALogFile
 from fggrl.log.topics import SCHEMAS
 from fggrl.log.writer import MESSAGE_ENCODING, METADATA_NAME, PROFILE, SCHEMA_ENCODING
 
 _OPCODES = {op.value: op.name for op in Opcode}
 _MAX_CHUNK = 256 * 2**20  # a larger uncompressed size is damage, not data
+_FOOTER = 9 + 20  # a footer record: opcode, length, summary start, summary offset start, summary CRC
+_UNKNOWN = "\0unknown channel"  # _wanted's answer for a message on a channel the log never declared
+_DAMAGE_SHOWN = 3  # damaged records described one by one in ``recovered``; the rest are counted
+
+
+class Undecodable(NamedTuple):
+    """In place of a message (``stream_log(..., marks=True)``): a record that is there but cannot be read."""
+
+    topic: str | None  # None: a damaged chunk, whose messages (of any topic) are all lost
+    pos: int  # the record's byte offset in the file
+    reason: str
 
 
 class Attachment(NamedTuple):
@@ -63,6 +79,9 @@ class LogContents:
     messages: Iterable[tuple[str, int, dict]] = field(default_factory=list, repr=False)  # (topic, log_time_ns, message)
     complete: bool = False
     recovered: str | None = None
+    closed: bool = False  # the file ends with its footer: the writer closed it
+    damage: list[str] = field(default_factory=list, repr=False)  # records skipped as damaged
+    cut_short: str | None = None  # why reading stopped early if not at the unfinished tail of an open log
 
     def of(self, topic: str) -> Iterator[dict]:
         """The messages of one topic, in file order."""
@@ -77,19 +96,22 @@ class _Stop(Exception):
         self.kind, self.pos, self.reason = kind, pos, reason
 
 
-def read_log(path, topics: Collection[str] | None = None) -> LogContents:
+def read_log(path, topics: Collection[str] | None = None, *, marks: bool = False) -> LogContents:
     """Read the log at ``path``; raise LogError if nothing of it can be read as an fggrl log.
 
     With ``topics``, ``messages`` holds only theirs: the others are framed and skipped, never decoded
     (``schemas`` still names every topic of the log)."""
-    contents = stream_log(path, topics)
+    contents = stream_log(path, topics, marks=marks)
     contents.messages = list(contents.messages)
     return contents
 
 
-def stream_log(path, topics: Collection[str] | None = None) -> LogContents:
-    """Like read_log, with ``messages`` an iterator that reads the file as it goes."""
-    reader = _Reader(Path(path), None if topics is None else frozenset(topics))
+def stream_log(path, topics: Collection[str] | None = None, *, marks: bool = False,
+               upto: int | None = None) -> LogContents:
+    """Like read_log, with ``messages`` an iterator that reads the file as it goes. ``marks``: an
+    Undecodable takes the place of each damaged record in the stream. ``upto``: read no further than
+    that byte (a second pass over a log still being written sees what the first saw)."""
+    reader = _Reader(Path(path), None if topics is None else frozenset(topics), marks=marks, upto=upto)
     try:
         messages = reader.messages()
         head = deque()
@@ -112,17 +134,31 @@ def _chain(head: deque, rest: Iterator) -> Iterator:
     yield from rest
 
 
-def _open(path: Path):
+def _open(path: Path, upto: int | None = None):
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise LogError(f"{path}: no such file") from None
+    except OSError as e:
+        raise LogError(f"cannot read {path}: {e.strerror or e}") from None
+    if stat.S_ISDIR(mode):
+        raise NotALogFile(f"{path} is a directory, not a log file")
+    if not stat.S_ISREG(mode):  # a FIFO or a device would block the reading, or never end
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) \
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file"
+        raise NotALogFile(f"{path} is {kind}, not a log file")
     try:
         f = open(path, "rb")
     except FileNotFoundError:
         raise LogError(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise LogError(f"{path} is a directory, not a log file") from None
+        raise NotALogFile(f"{path} is a directory, not a log file") from None
     except OSError as e:
         raise LogError(f"cannot read {path}: {e.strerror or e}") from None
     try:
         size = os.fstat(f.fileno()).st_size
+        if upto is not None:
+            size = min(size, upto)
         start = f.read(len(MCAP0_MAGIC))
         f.seek(0)
     except OSError as e:
@@ -142,10 +178,12 @@ def _open(path: Path):
 
 
 class _Reader:
-    def __init__(self, path: Path, topics: frozenset[str] | None = None):
-        self.path, self.topics = path, topics  # the topics to decode (None: all)
-        self.file, self.size = _open(path)
+    def __init__(self, path: Path, topics: frozenset[str] | None = None, *, marks: bool = False,
+                 upto: int | None = None):
+        self.path, self.topics, self.marks = path, topics, marks  # topics: those to decode (None: all)
+        self.file, self.size = _open(path, upto)
         self.out = LogContents(str(path), self.size)
+        self.out.closed = self._ends_with_footer()
         self.schema_records: dict[int, Schema] = {}
         self.channels: dict[int, str] = {}
         self.has_metadata = False
@@ -164,11 +202,17 @@ class _Reader:
         except _Stop as stop:
             self._stopped(stop)
         else:
-            self.out.complete = not self.notes
+            self.out.complete = not self.notes and not self.out.damage
         finally:
             self.close()
         if not self.has_metadata:
             raise LogError(f"{self.path} has the fggrl profile but no fggrl metadata record: not an fggrl log")
+        damage = self.out.damage
+        if damage:
+            more = f" and {len(damage) - _DAMAGE_SHOWN} more" if len(damage) > _DAMAGE_SHOWN else ""
+            self.notes.insert(0, f"{len(damage)} damaged record{'s' if len(damage) > 1 else ''} skipped, reading "
+                                 "went on after each "
+                                 f"({'; '.join(damage[:_DAMAGE_SHOWN])}{more})")
         self.out.recovered = "; ".join(self.notes) or None
 
     def _records(self) -> Iterator[tuple[str, int, dict]]:
@@ -177,14 +221,23 @@ class _Reader:
         pos = len(MCAP0_MAGIC)
         while True:
             opcode, end = self._frame(pos)
-            try:
-                record = next(records)
-            except Exception as e:  # the mcap parser on untrusted bytes: any failure is damage
-                raise _Stop("damaged", pos, f"the {_OPCODES[opcode]} record at {self._at(pos)} "
-                                            f"cannot be parsed ({e})")
-            if buf.tell() != end:
-                raise _Stop("damaged", pos, f"the {_OPCODES[opcode]} record at {self._at(pos)} "
-                                            "overruns its length")
+            if opcode not in _OPCODES:
+                record, problem = None, f"the record at {self._at(pos)} has unknown type 0x{opcode:02x}"
+            else:
+                try:
+                    record, problem = next(records), None
+                except Exception as e:  # the mcap parser on untrusted bytes: any failure is damage
+                    record, problem = None, f"the {_OPCODES[opcode]} record at {self._at(pos)} cannot be parsed ({e})"
+                if problem is None and buf.tell() != end:
+                    problem = f"the {_OPCODES[opcode]} record at {self._at(pos)} overruns its length"
+            if problem is not None:
+                if pos == len(MCAP0_MAGIC) or not self.has_metadata or self.data_end is not None:
+                    raise _Stop("damaged", pos, problem)
+                yield from self._damaged(None, pos, problem)  # its frame holds: read on after it
+                buf.seek(end)
+                records = StreamReader(buf, skip_magic=True, emit_chunks=True).records
+                pos = end
+                continue
             if pos == len(MCAP0_MAGIC) and not isinstance(record, Header):
                 raise _Stop("damaged", pos, "the file does not begin with an MCAP header")
             for message in self._take(record, pos, end):
@@ -195,8 +248,23 @@ class _Reader:
                 return
             pos = end
 
+    def _damaged(self, topic: str | None, pos: int, reason: str) -> list[tuple[str, int, Undecodable]]:
+        """A record that is there but cannot be read: listed, and marked in the stream if asked."""
+        self.out.damage.append(reason)
+        return [(topic or "", 0, Undecodable(topic, pos, reason))] if self.marks else []
+
+    def _ends_with_footer(self) -> bool:
+        if self.size < len(MCAP0_MAGIC) * 2 + _FOOTER:
+            return False
+        tail = self._bytes(self.size - len(MCAP0_MAGIC) - _FOOTER, self.size)
+        return tail[-len(MCAP0_MAGIC):] == MCAP0_MAGIC and struct.unpack_from("<BQ", tail) == (Opcode.FOOTER, 20)
+
     def _bytes(self, start: int, end: int) -> bytes:
-        return os.pread(self.file.fileno(), end - start, start)
+        data = os.pread(self.file.fileno(), end - start, start)
+        if len(data) < end - start:
+            raise _Stop("truncated", start, f"the file ends at byte {start + len(data)} while it is read, where it "
+                                            f"had {self.size} bytes (another program is cutting or rewriting it)")
+        return data
 
     def _crc(self, start: int, end: int) -> int:
         crc = 0
@@ -215,10 +283,9 @@ class _Reader:
         if pos + 9 > size:
             raise _Stop("truncated", pos, f"it ends inside the record header at {self._at(pos)}")
         opcode, length = struct.unpack("<BQ", self._bytes(pos, pos + 9))
-        if opcode not in _OPCODES:
-            raise _Stop("damaged", pos, f"the record at {self._at(pos)} has unknown type 0x{opcode:02x}")
         if length > size - pos - 9:
-            raise _Stop("truncated", pos, f"the {_OPCODES[opcode]} record at {self._at(pos)} claims {length} bytes, "
+            kind = _OPCODES.get(opcode, f"0x{opcode:02x}")
+            raise _Stop("truncated", pos, f"the {kind} record at {self._at(pos)} claims {length} bytes, "
                                           "past the end of the file (cut off mid-write, or a damaged length)")
         return opcode, pos + 9 + length
 
@@ -228,6 +295,9 @@ class _Reader:
             raise LogError(f"{self.path} is {stop.kind} before its fggrl metadata, nothing to recover: {stop.reason}")
         if self.data_end is None:
             self.notes.insert(0, f"recovered {n} messages from a {stop.kind} file: {stop.reason}")
+            if stop.kind == "damaged" or self.out.closed:  # not the unfinished tail of a killed or running run
+                self.out.cut_short = f"reading stopped at {self._at(stop.pos)}, before the end of a " \
+                                     f"{'closed' if self.out.closed else 'damaged'} file: {stop.reason}"
         else:
             self.notes.append(f"all {n} messages read, but the summary after them is {stop.kind}: {stop.reason}")
 
@@ -253,25 +323,29 @@ class _Reader:
         elif isinstance(record, _McapAttachment):
             stored = struct.unpack("<I", self._bytes(end - 4, end))[0]
             if stored and stored != self._crc(pos + 9, end - 4):
-                raise _Stop("damaged", pos, f"the attachment {record.name!r} at {self._at(pos)} fails its CRC check")
-            self.out.attachments[record.name] = Attachment(record.name, record.media_type, record.data,
-                                                           record.log_time)
+                yield from self._damaged(None, pos, f"the attachment {record.name!r} at {self._at(pos)} fails its "
+                                                    "CRC check")
+            else:
+                self.out.attachments[record.name] = Attachment(record.name, record.media_type, record.data,
+                                                               record.log_time)
         elif isinstance(record, Chunk):
             yield from self._take_chunk(record, pos)
         elif isinstance(record, DataEnd):
             self.data_end = pos
-            if record.data_section_crc and record.data_section_crc != self._crc(0, pos):
-                self.notes.append(f"all {self.read_count} messages read, but the data-section CRC does not "
-                                  "match: a byte outside the chunk contents (header, metadata or a chunk's time "
-                                  "range) is damaged, so the metadata may be wrong")
+            if record.data_section_crc and not self.out.damage and record.data_section_crc != self._crc(0, pos):
+                yield from self._damaged(None, pos, "the data-section CRC does not match: a byte outside the chunk "
+                                                    "contents (header, metadata or a chunk's time range) is "
+                                                    "damaged, so the metadata may be wrong")
         else:
             yield from self._take_data(record, pos)
 
     def _take_chunk(self, chunk: Chunk, pos: int) -> Iterator[tuple[str, int, dict]]:
         """A chunk's messages. Its records are framed here (struct, not mcap's record classes: reading
         is most of what check and replay spend); schemas and channels are rare and go through mcap."""
+        where = f"the CHUNK record at {self._at(pos)}"
         if chunk.uncompressed_size > _MAX_CHUNK:
-            raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} claims an impossible size")
+            yield from self._damaged(None, pos, f"{where} claims an impossible size (its messages are lost)")
+            return
         try:
             if chunk.compression == "zstd":
                 data = zstandard.decompress(chunk.data, chunk.uncompressed_size)
@@ -281,30 +355,42 @@ class _Reader:
                 stream, _ = get_chunk_data_stream(chunk)
                 data = stream.read(chunk.uncompressed_size) if chunk.uncompressed_size else b""
         except Exception as e:  # decompression of untrusted bytes
-            raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} cannot be unpacked ({e})") from None
+            yield from self._damaged(None, pos, f"{where} cannot be unpacked ({e}; its messages are lost)")
+            return
         if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
-            raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} fails its CRC check")
+            yield from self._damaged(None, pos, f"{where} fails its CRC check (its messages are lost)")
+            return
         at, size = 0, len(data)
         while at < size:
             if at + 9 > size:
-                raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} ends inside a record")
+                yield from self._damaged(None, pos, f"{where} ends inside a record (the rest of it is lost)")
+                return
             opcode, length = struct.unpack_from("<BQ", data, at)
             start, end = at + 9, at + 9 + length
             if end > size or (opcode == Opcode.MESSAGE and length < 22):
-                raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} holds a record that overruns it")
+                yield from self._damaged(None, pos, f"{where} holds a record that overruns it (the rest of it is "
+                                                    "lost)")
+                return
             if opcode == Opcode.MESSAGE:
                 channel_id, _, log_time, _ = struct.unpack_from("<HIQQ", data, start)
-                topic = self._wanted(channel_id, pos)
-                if topic is not None:
-                    yield self._message(topic, log_time, data[start + 22:end], pos)
+                topic = self._wanted(channel_id)
+                if topic is _UNKNOWN:
+                    yield from self._damaged(None, pos, f"a message in {where} is on unknown channel {channel_id}")
+                elif topic is not None:
+                    m = self._message(topic, log_time, data[start + 22:end])
+                    if m is None:
+                        yield from self._damaged(topic, pos, f"a {topic} message in {where} is not a JSON object")
+                    else:
+                        yield m
             elif opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
                 kind = Schema if opcode == Opcode.SCHEMA else Channel
                 try:
                     record = kind.read(ReadDataStream(BytesIO(data[start:end])))
                 except Exception as e:  # parsing untrusted bytes
-                    raise _Stop("damaged", pos, f"the CHUNK record at {self._at(pos)} holds a {kind.__name__} "
-                                                f"that cannot be parsed ({e})") from None
-                yield from self._take_data(record, pos)
+                    yield from self._damaged(None, pos, f"{where} holds a {kind.__name__} that cannot be parsed "
+                                                        f"({e})")
+                else:
+                    yield from self._take_data(record, pos)
             at = end
 
     def _take_data(self, record, pos: int) -> Iterator[tuple[str, int, dict]]:
@@ -315,29 +401,36 @@ class _Reader:
             self.channels[record.id] = record.topic
             self.out.schemas[record.topic] = self._channel_schema(record)
         elif isinstance(record, Message):
-            topic = self._wanted(record.channel_id, pos)
-            if topic is not None:
-                yield self._message(topic, record.log_time, record.data, pos)
+            topic = self._wanted(record.channel_id)
+            if topic is _UNKNOWN:
+                yield from self._damaged(None, pos, f"a message at {self._at(pos)} is on unknown channel "
+                                                    f"{record.channel_id}")
+            elif topic is not None:
+                m = self._message(topic, record.log_time, record.data)
+                if m is None:
+                    yield from self._damaged(topic, pos, f"a {topic} message at {self._at(pos)} is not a JSON object")
+                else:
+                    yield m
 
-    def _wanted(self, channel_id: int, pos: int) -> str | None:
+    def _wanted(self, channel_id: int) -> str | None:
         """The topic of a message on ``channel_id`` when it is to be decoded, else None (counted as read);
-        a message on no known channel is damage."""
+        _UNKNOWN for a message on no known channel (damage)."""
         topic = self.channels.get(channel_id)
         if topic is None:
-            raise _Stop("damaged", pos, f"a message at {self._at(pos)} is on unknown channel {channel_id}")
+            return _UNKNOWN
         if self.topics is None or topic in self.topics:
             return topic
         self.read_count += 1
         return None
 
-    def _message(self, topic: str, log_time: int, data: bytes, pos: int) -> tuple[str, int, dict]:
+    @staticmethod
+    def _message(topic: str, log_time: int, data: bytes) -> tuple[str, int, dict] | None:
+        """The decoded message, or None if its bytes are not a JSON object."""
         try:
             message = json.loads(data)
         except (ValueError, RecursionError):
-            message = None
-        if not isinstance(message, dict):
-            raise _Stop("damaged", pos, f"a {topic} message at {self._at(pos)} is not a JSON object")
-        return topic, log_time, message
+            return None
+        return (topic, log_time, message) if isinstance(message, dict) else None
 
     def _channel_schema(self, channel: Channel) -> dict:
         def foreign(why: str) -> LogError:
