@@ -16,9 +16,9 @@ products over the 6x6x6x6x6x6 array (as in fggrl.model.tables), and the edge lis
 expanding one leg at a time.
 
 Three graphs are posed (``gait_graph``):
-- six legs at v: the states good at v (SSRN, neither -1 nor -2; section 3.1) and legal moves at v
-  ("fggrl" space), or every stable state ("model" space: what an agent free of the rule of
-  neighbourhood may walk);
+- six legs at v: the states good at v (SSRN, neither -1 nor -2; section 3.1) that are stable on the
+  robot given, and legal moves at v ("fggrl" space), or every stable state ("model" space: what an
+  agent free of the rule of neighbourhood may walk);
 - five legs, "fggrl" space: the commands free state generation can output at v (good at v on six
   legs, section 5: the robot does not know a leg failed), judged by the margin with the failed leg;
 - five legs, "model" space: every command of the working legs; the failed leg is held at one
@@ -119,9 +119,10 @@ def gait_graph(tables: Tables, speed: int, deficient: int = 0, held: int = RETUR
         raise UsageError(f"unknown space {space!r} (expected one of: {', '.join(SPACES)})")
     moves = option_matrix(speed, tables.rule)
     if not deficient:
-        if space == "fggrl":
-            return Graph(tables.speeds[speed].good.copy(), (moves,) * LEGS, tables.margin, speed,
-                         f"six legs at v={speed}: states good at v, legal moves at v")
+        if space == "fggrl":  # good at v is the rule of neighbourhood's; stable is the robot's (Theorem 1 links
+            # them for the paper's robot only: an edited robot may have good states that do not stand)
+            return Graph(tables.speeds[speed].good & tables.stable, (moves,) * LEGS, tables.margin, speed,
+                         f"six legs at v={speed}: states good at v and stable, legal moves at v")
         return Graph(tables.stable.copy(), (moves,) * LEGS, tables.margin, speed,
                      f"six legs at v={speed}: stable states, legal moves at v")
     margin = failed_leg_margins(tables, deficient, held)

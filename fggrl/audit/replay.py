@@ -17,6 +17,7 @@ from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
 from fggrl.errors import FggrlError
 from fggrl.log import topics as T
+from fggrl.log.errors import NotALogFile
 from fggrl.model.state import fmt
 
 NOT_REPLAYED = (T.RUN, T.SERIAL, *T.VIEW)  # wall-clock texts, device bytes and the drawn scene: the original run only
@@ -198,7 +199,8 @@ def replay_log(path, backend: str | None = None) -> ReplayReport:
     """Replay the log at ``path``, reading it twice (a survey, then the comparison) in flat memory."""
     from fggrl.log.reader import stream_log
 
-    return _replay(stream_log(path), lambda: stream_log(path).messages, backend)
+    first = stream_log(path)  # a log still being written grows: the second pass reads what the first saw
+    return _replay(first, lambda: stream_log(path, upto=first.size).messages, backend)
 
 
 def replay_contents(contents, backend: str | None = None) -> ReplayReport:
@@ -206,13 +208,27 @@ def replay_contents(contents, backend: str | None = None) -> ReplayReport:
     return _replay(contents, lambda: contents.messages, backend)
 
 
+_MAX_SEED_DIGITS = 4000  # a whole number Python reads (its limit is 4300 digits); any seed fggrl writes is far shorter
+
+
+def seed_of(contents) -> int:
+    """The seed the log stores: a whole number 0, 1, 2, ... (what ``fggrl run --seed`` writes)."""
+    seed = contents.metadata.get("seed")
+    if seed is None:
+        raise FggrlError(f"{contents.path}: the log stores no seed; it cannot be replayed")
+    if not (seed.isascii() and seed.isdigit() and len(seed) <= _MAX_SEED_DIGITS):
+        shown = seed if len(seed) <= 40 else seed[:40] + "..."
+        raise NotALogFile(f"{contents.path}: the log's seed {shown!r} is not a whole number 0, 1, 2, ...: "
+                          "it cannot be replayed")
+    return int(seed)
+
+
 def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     from fggrl.runtime.recorder import Recorder, machines_from_metadata, run_event
     from fggrl.runtime.runner import run_episode
 
     md = contents.metadata
-    if "seed" not in md:
-        raise FggrlError(f"{contents.path}: the log stores no seed; it cannot be replayed")
+    seed = seed_of(contents)
     setup = setup_of(contents)
     machines = machines_from_metadata(md, origin=contents.path)
     recorded_backend = md.get("backend", "sim")
@@ -226,7 +242,6 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     writer = ComparingWriter(_compared(messages_again(), real), real, contents.complete and not survey.halted)
     recorder = Recorder(writer)
     robot = PlaybackRobot(survey.falls, SimBackend(setup.tables)) if real else SimBackend(setup.tables, events=recorder)
-    seed = int(md["seed"]) if md["seed"].lstrip("-").isdigit() else md["seed"]
     run_event(recorder, "start", f"replay of {contents.path}")  # the original's start event, for the clock
     try:
         run_episode(setup, seed, backend=robot, recorder=recorder, steps=survey.steps, episode=survey.episode or 0,
@@ -239,7 +254,10 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
                           not_replayed=dict(survey.skipped))
     if isinstance(robot, PlaybackRobot):
         report.fall_differences = robot.disagreements
-    if contents.recovered:
+    if contents.recovered and not contents.closed and not contents.damage and not contents.cut_short:
+        report.note = (f"{contents.path} has no footer (the run was killed, or is still being written): replayed the "
+                       f"recovered part, up to its last complete record ({contents.recovered})")
+    elif contents.recovered:
         report.note = f"{contents.recovered}; compared the recovered part"
     return report
 

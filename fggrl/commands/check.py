@@ -24,6 +24,8 @@ def run(args) -> int:
         return 0
     if args.log is None:
         raise UsageError("check needs a LOG to audit (or --rules to list the rules)")
+    if args.max < 0:
+        raise UsageError(f"--max {args.max}: the violations to print are 0 or more")
     t0 = time.perf_counter()
     contents = stream_log(args.log, marks=True)  # a damaged record is judged where it stands
     report = check_contents(contents)  # reads the log as it goes: what was lost is known at the end

@@ -6,8 +6,9 @@ from __future__ import annotations
 def add_parsers(sub) -> None:
     p = sub.add_parser("optimum", help="the exact best cyclic gait at a speed (largest minimum or mean margin)")
     p.add_argument("--speed", help="speed 1-4 (default: every speed on six legs; 1 with --deficient)")
-    p.add_argument("--deficient", type=int, default=0, metavar="LEG", help="a failed leg (1..6); it never supports")
-    p.add_argument("--locked", type=int, default=0, metavar="POS",
+    p.add_argument("--deficient", type=int, action="append", default=[], metavar="LEG",
+                   help="a failed leg (1..6); it never supports")
+    p.add_argument("--locked", type=int, metavar="POS",
                    help="with --deficient: the failed leg is locked with its foot at support position 1..5")
     p.add_argument("--space", choices=("fggrl", "model"), default="fggrl",
                    help="states free state generation can output (fggrl: good at v on six legs), or every stable "
@@ -30,6 +31,25 @@ def result_json(opt, speed: int, objective: str, deficient: int, locked: int, sp
             "exists": True, "graph": opt.description}
 
 
+def _failed_leg(legs: list[int], locked: int | None) -> tuple[int, int]:
+    """The failed leg (0: none) and where it is locked (0: lifted), from --deficient and --locked."""
+    from fggrl.errors import UsageError
+
+    for leg in legs:
+        if not 1 <= leg <= 6:
+            raise UsageError(f"--deficient {leg}: legs are numbered 1..6")
+    if len(set(legs)) < len(legs):
+        twice = next(leg for leg in legs if legs.count(leg) > 1)
+        raise UsageError(f"--deficient: leg {twice} is named twice")
+    if len(legs) > 1:
+        raise UsageError(f"--deficient {' '.join(map(str, legs))}: the optimum is posed for one failed leg")
+    if locked is not None and not legs:
+        raise UsageError("--locked needs --deficient LEG (the leg that is locked)")
+    if locked is not None and not 1 <= locked <= 5:
+        raise UsageError(f"--locked {locked}: support positions are 1..5")
+    return (legs[0] if legs else 0), (locked or 0)
+
+
 def run(args) -> int:
     import json
     import time
@@ -40,12 +60,7 @@ def run(args) -> int:
     from fggrl.optimum import best_cycle, gait_graph
     from fggrl.specs.robot import load_robot
 
-    if not 0 <= args.deficient <= 6:
-        raise UsageError(f"--deficient {args.deficient}: legs are numbered 1..6")
-    if args.locked and not args.deficient:
-        raise UsageError("--locked needs --deficient LEG (the leg that is locked)")
-    if not 0 <= args.locked <= 5:
-        raise UsageError(f"--locked {args.locked}: support positions are 1..5")
+    args.deficient, args.locked = _failed_leg(args.deficient, args.locked)
     speeds = (check_speed(args.speed),) if args.speed is not None else ((1,) if args.deficient else SPEEDS)
     tables = build_tables(load_robot(args.robot))
     results = []

@@ -47,20 +47,31 @@ class Recorder:
             ns = self._last_ns = max(time.time_ns(), self._last_ns + 1)
         else:
             ns = self.step * STEP_NS + self.seq
-        self.writer.write(topic, message, ns)
+        drawn = self._draw(topic, message, ns)
+        if topic == topics.RUN and message.get("event") != "start":  # end, interrupted, fault: the log's last
+            self._write_drawn(drawn, ns)
+            self.writer.write(topic, message, ns)
+        else:
+            self.writer.write(topic, message, ns)
+            self._write_drawn(drawn, ns)
         self.seq += 1
         self.count += 1
-        if self.view is not None:
-            try:
-                drawn = self.view(topic, message, ns)
-            except Exception as e:  # the scene is for the eyes only: it must never stop a robot
-                self.view = None
-                print(f"warning: the 3D scene stopped at step {self.step} ({type(e).__name__}: {e}); "
-                      "the run goes on without it", file=sys.stderr)
-                return
-            for view_topic, view_message in drawn:
-                self.writer.write(view_topic, view_message, ns)
-                self.count += 1  # every message of the log, as check and replay count them
+
+    def _draw(self, topic: str, message: dict, ns: int) -> list:
+        if self.view is None:
+            return []
+        try:
+            return list(self.view(topic, message, ns))
+        except Exception as e:  # the scene is for the eyes only: it must never stop a robot
+            self.view = None
+            print(f"warning: the 3D scene stopped at step {self.step} ({type(e).__name__}: {e}); "
+                  "the run goes on without it", file=sys.stderr)
+            return []
+
+    def _write_drawn(self, drawn: list, ns: int) -> None:
+        for view_topic, view_message in drawn:
+            self.writer.write(view_topic, view_message, ns)
+            self.count += 1  # every message of the log, as check and replay count them
 
 
 class MemoryWriter:
