@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fggrl.episode import StepRecord
+from fggrl.outputs import write_replacing
 from fggrl.runtime.summary import WINDOW, rolling_mean
 
 MEMORIZED = ("memorized-transition", "memorized-state")
@@ -23,7 +24,8 @@ def fig4(records: list[StepRecord], epochs, path: Path | str, title: str = "",
          min_margin_cm: float | None = None) -> Path:
     """Write the figure of ``records`` to ``path`` (PNG); ``epochs`` mark the epoch boundaries."""
     path = Path(path)
-    fig4_figure(records, epochs, title, min_margin_cm).savefig(path, dpi=100)
+    figure = fig4_figure(records, epochs, title, min_margin_cm)
+    write_replacing(path, lambda where: figure.savefig(where, dpi=100))  # never a half-written plot
     return path
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from fggrl.agents.metrics import Step, mean_interval, score
 from fggrl.errors import UsageError
+from fggrl.outputs import write_replacing
 
 AGENTS = ("fggrl", "q-learning", "sarsa", "ppo")
 TASKS = {"six-v1": (1, 0), "five-leg6": (1, 6)}  # name: (speed, deficient leg)
@@ -214,6 +215,6 @@ def plot(b: Benchmark, path) -> None:
         ax.set_ylabel(f"margin (cm), {window}-step mean; a reset counts 0")
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    write_replacing(path, lambda where: fig.savefig(where, dpi=110))  # never a half-written plot
     plt.close(fig)
 

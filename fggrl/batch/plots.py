@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from fggrl.outputs import write_replacing
+
 
 def _pyplot():
     import matplotlib
@@ -47,7 +49,7 @@ def success_plot(mc, path: str | Path) -> Path:
           f"{mc.episodes} episodes, seed {mc.seed}")
     ax.set_title(f"{mc.setup.experiment.name}: success per epoch (95% Wilson)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    write_replacing(path, lambda where: fig.savefig(where, dpi=120))  # never a half-written plot
     plt.close(fig)
     return Path(path)
 
@@ -69,7 +71,7 @@ def cycle_step_plot(mc, path: str | Path) -> Path:
         ax.set_title(f"epoch {e.name}: five-legged cycle established ({mc.episodes} episodes)")
         ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    write_replacing(path, lambda where: fig.savefig(where, dpi=120))  # never a half-written plot
     plt.close(fig)
     return Path(path)
 
@@ -97,6 +99,6 @@ def sweep_plot(rows: list[dict], names: list[str], paper: dict, path: str | Path
     width, height = fig.get_size_inches()
     fig.subplots_adjust(left=left / width, right=1 - 0.2 / width, bottom=0.45 / height, top=1 - 0.35 / height,
                         wspace=0.15)
-    fig.savefig(path, dpi=100)
+    write_replacing(path, lambda where: fig.savefig(where, dpi=100))
     plt.close(fig)
     return Path(path)

@@ -33,6 +33,7 @@ from fggrl.batch.montecarlo import MonteCarlo
 from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.episode import Setup
 from fggrl.errors import SpecError
+from fggrl.outputs import replacing
 from fggrl.specs.paths import SPECS_DIR
 from fggrl.specs.experiment import check_name
 from fggrl.specs.schema import Field, ListOf, load
@@ -183,7 +184,7 @@ def rows(sweep: Sweep, results: list[MonteCarlo]) -> list[dict]:
 
 
 def write_csv(table: list[dict], path: Path) -> Path:
-    with open(path, "w", newline="") as fh:
+    with replacing(path, "w", newline="") as fh:  # never a half-written table
         w = csv.DictWriter(fh, fieldnames=list(table[0]))
         w.writeheader()
         w.writerows(table)
