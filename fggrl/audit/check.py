@@ -226,7 +226,9 @@ class _LogAudit:
     def finish(self, complete: bool) -> None:
         rep, closing = self.rep, self.closing
         self._flush(last=True)
-        if rep.steps == 0:
+        if rep.steps == 0 and (closing is None and not complete or closing and closing["event"] == "interrupted"):
+            rep.notes.append("the run stopped before its first step: there is nothing to audit")
+        elif rep.steps == 0:
             ended = f" (the run's {closing['event']}: {closing['detail']})" if closing else ""
             rep.violations.append(Violation(None, None, "records", f"the log holds no step{ended}: there is "
                                                                    "nothing to check"))

@@ -1,0 +1,377 @@
+"""The hostile suite, logs and their commands (issue 20): each test is named by what it feeds in.
+
+Each asserts the exit code, one line on stderr, no traceback, nothing lost (an input log is byte for
+byte what it was, an output is whole or untouched), and no process left behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from fggrl.cli import main
+from fggrl.log.reader import read_log
+from fggrl.log.topics import SCHEMAS, STEP
+from fggrl.log.writer import METADATA_NAME, PROFILE
+
+
+@pytest.fixture(autouse=True)
+def no_process_left_behind():
+    before = {p.pid for p in psutil.Process().children(recursive=True)}
+    yield
+    deadline = time.monotonic() + 5
+    while True:
+        left = [p for p in psutil.Process().children(recursive=True) if p.pid not in before and p.is_running()
+                and p.status() != psutil.STATUS_ZOMBIE]
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.05)
+    assert not left, f"processes left behind: {[p.cmdline() for p in left]}"
+
+
+def run(capsys, *argv) -> tuple[int, str, str]:
+    code = main([str(a) for a in argv])
+    out = capsys.readouterr()
+    assert "Traceback" not in out.out + out.err
+    return code, out.out, out.err
+
+
+def refused(capsys, code: int, *argv) -> str:
+    """Run ``argv``; it must exit ``code`` with one line on stderr, which is returned."""
+    got, _, err = run(capsys, *argv)
+    assert got == code, err
+    assert len(err.strip().splitlines()) == 1, err
+    return err
+
+
+def rewrite(src, out, change=lambda topic, message: json.dumps(message).encode(), metadata=None) -> None:
+    """The log at ``src`` written again to ``out`` through mcap's own writer (not fggrl's, which refuses
+    bad messages): ``change(topic, message)`` gives each message's bytes, ``metadata`` replaces the run's."""
+    from mcap.writer import CompressionType, Writer
+
+    c = read_log(src)
+    with open(out, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD)
+        w.start(PROFILE, "hostile")
+        w.add_metadata(METADATA_NAME, dict(c.metadata) if metadata is None else metadata)
+        for a in c.attachments.values():
+            w.add_attachment(a.log_time_ns, a.log_time_ns, a.name, a.media_type, a.data)
+        channels = {}
+        for t, ns, m in c.messages:
+            if t not in channels:
+                schema = c.schemas[t]
+                sid = w.register_schema(SCHEMAS.get(t, schema).get("title", t), "jsonschema", json.dumps(schema).encode())
+                channels[t] = w.register_channel(t, "json", sid)
+            w.add_message(channels[t], ns, change(t, m), ns)
+        w.finish()
+
+
+@pytest.fixture
+def log_copy(short_log, tmp_path) -> Path:
+    copy = tmp_path / "run.mcap"
+    copy.write_bytes(short_log.read_bytes())
+    return copy
+
+
+# --- data lost --------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("how", ["same path", "another spelling", "symbolic link", "hard link"])
+@pytest.mark.parametrize("fmt", ["jsonl", "csv"])
+def test_export_output_that_is_its_input_log(log_copy, capsys, monkeypatch, how, fmt):
+    monkeypatch.chdir(log_copy.parent)
+    before = log_copy.read_bytes()
+    output = {"same path": log_copy, "another spelling": Path("..") / log_copy.parent.name / log_copy.name,
+              "symbolic link": log_copy.parent / "link.mcap", "hard link": log_copy.parent / "hard.mcap"}[how]
+    if how == "symbolic link":
+        output.symlink_to(log_copy)
+    elif how == "hard link":
+        os.link(log_copy, output)
+    err = refused(capsys, 2, "log", "export", "--topic", STEP, "--format", fmt, "-o", output, log_copy)
+    assert "is the input" in err
+    assert log_copy.read_bytes() == before
+
+
+def test_export_all_into_the_folder_of_a_log_named_like_an_output(short_log, tmp_path, capsys):
+    log = tmp_path / "fggrl_step.csv"  # what --all writes for /fggrl/step
+    log.write_bytes(short_log.read_bytes())
+    err = refused(capsys, 2, "log", "export", "--all", "--format", "csv", "--out", tmp_path, log)
+    assert "is the input" in err and log.read_bytes() == short_log.read_bytes()
+
+
+def test_export_to_dash_is_standard_output(log_copy, capsys, monkeypatch):
+    monkeypatch.chdir(log_copy.parent)
+    code, out, err = run(capsys, "log", "export", "--topic", STEP, "--csv", "-o", "-", log_copy)
+    assert code == 0 and out.startswith("log_time_ns,episode,step,") and len(out.splitlines()) == 41
+    assert not Path("-").exists()
+
+
+def test_export_that_fails_leaves_the_file_it_would_replace(log_copy, capsys):
+    old = log_copy.parent / "steps.csv"
+    old.write_text("a good export\n")
+    err = refused(capsys, 1, "log", "export", "--topic", "/no/such/topic", "--csv", "-o", old, log_copy)
+    assert "no topic /no/such/topic" in err
+    assert old.read_text() == "a good export\n"
+    assert sorted(p.name for p in log_copy.parent.iterdir()) == ["run.mcap", "steps.csv"]  # no temporary left
+
+
+def test_export_over_an_existing_file_replaces_it_whole(log_copy, capsys):
+    old = log_copy.parent / "steps.jsonl"
+    old.write_text("an older export\n")
+    code, _, _ = run(capsys, "log", "export", "--topic", STEP, "--format", "jsonl", "-o", old, log_copy)
+    rows = old.read_text().splitlines()
+    assert code == 0 and len(rows) == 40 and json.loads(rows[-1])["step"] == 40
+    assert sorted(p.name for p in log_copy.parent.iterdir()) == ["run.mcap", "steps.jsonl"]
+
+
+def test_export_interrupted_part_way_leaves_the_file_it_would_replace(log_copy, capsys, monkeypatch):
+    import fggrl.log.export as export
+
+    old = log_copy.parent / "steps.csv"
+    old.write_text("a good export\n")
+    rows = export._CsvRows.add
+
+    def add(self, ns, m):  # Ctrl-C after the 20th row
+        if self.n == 20:
+            raise KeyboardInterrupt
+        rows(self, ns, m)
+
+    monkeypatch.setattr(export._CsvRows, "add", add)
+    assert refused(capsys, 130, "log", "export", "--topic", STEP, "--csv", "-o", old, log_copy)
+    assert old.read_text() == "a good export\n"
+    assert sorted(p.name for p in log_copy.parent.iterdir()) == ["run.mcap", "steps.csv"]
+
+
+def test_run_out_an_existing_log(log_copy, capsys, tmp_path):
+    before = log_copy.read_bytes()
+    err = refused(capsys, 1, "run", "--steps", "3", "--out", log_copy, "--no-plot")
+    assert str(log_copy) in err and log_copy.read_bytes() == before
+
+
+def test_log_cut_while_it_is_read(log_copy):
+    """Another program cuts the log while it is read: what was read is kept, the rest said lost."""
+    from fggrl.log.reader import stream_log
+
+    log = stream_log(log_copy)
+    first = [next(log.messages) for _ in range(10)]
+    os.truncate(log_copy, log_copy.stat().st_size // 3)
+    rest = list(log.messages)
+    assert len(first) == 10 and len(rest) < 1200 and not log.complete and "byte" in log.recovered
+
+
+# --- false verdicts ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("topic", ["/fggrl/leg", "/fggrl/step", "/fggrl/utility"])
+def test_check_of_a_log_with_an_undecodable_record_and_a_violation_50_steps_later(chunked_log, tmp_path, capsys,
+                                                                                topic):
+    seen = {"step": 0, "spoiled": False}
+
+    def change(t, m):
+        if t == topic and m.get("step") == 100 and not seen["spoiled"]:
+            seen["spoiled"] = True
+            return b"\xff not a JSON object {"
+        if t == STEP and m["step"] == 150:
+            m = {**m, "reward": m["reward"] + 0.5}
+        return json.dumps(m).encode()
+
+    tampered = tmp_path / "tampered.mcap"
+    rewrite(chunked_log, tampered, change)
+    code, out, _ = run(capsys, "check", "--max", "1000", tampered)
+    assert code == 1
+    assert f"episode 0 step 100: readable: a {topic} record cannot be read: a {topic} message in the CHUNK " \
+           "record at byte" in out
+    assert "episode 0 step 150: reward: recorded" in out  # checking went on after the damage
+
+
+def test_check_of_a_closed_log_with_a_damaged_chunk(chunked_log, tmp_path, capsys):
+    data = bytearray(chunked_log.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    bad = tmp_path / "flipped.mcap"
+    bad.write_bytes(bytes(data))
+    code, out, _ = run(capsys, "check", bad)
+    assert code == 1 and "readable: a record cannot be read: the CHUNK record at byte" in out
+
+
+@pytest.fixture(scope="module")
+def three_steps(tmp_path_factory):
+    from tests.conftest import SHORT_EXPERIMENT
+
+    d = tmp_path_factory.mktemp("three")
+    (d / "short.toml").write_text(SHORT_EXPERIMENT)
+    return d / "short.toml"
+
+
+def test_check_of_a_run_interrupted_at_every_event_of_a_step(three_steps, tmp_path, capsys, monkeypatch):
+    """Ctrl-C (a KeyboardInterrupt, as fggrl.signals raises for SIGINT, SIGTERM and SIGHUP) before each
+    event of steps 1 and 2, the scene's drawing included: every log passes check, as interrupted."""
+    from fggrl.runtime.recorder import Recorder
+
+    call = Recorder.__call__
+    for k in range(2, 52):
+        count = {"n": 0}
+
+        def interrupting(self, topic, message, k=k, count=count):
+            count["n"] += 1
+            if count["n"] == k:
+                raise KeyboardInterrupt
+            call(self, topic, message)
+
+        monkeypatch.setattr(Recorder, "__call__", interrupting)
+        log = tmp_path / f"k{k}.mcap"
+        refused(capsys, 130, "run", "--experiment", three_steps, "--seed", "4", "--steps", "3", "--out", log,
+                "--no-plot")
+        monkeypatch.setattr(Recorder, "__call__", call)
+        code, out, _ = run(capsys, "check", log)
+        assert code == 0 and "all rules hold" in out, (k, out)
+        assert "note: the run was interrupted at step " in out, (k, out)
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_check_of_a_run_stopped_by_a_signal(tmp_path, capsys, sig, code):
+    log = tmp_path / "stopped.mcap"
+    p = subprocess.Popen([sys.executable, "-m", "fggrl", "run", "--seed", "3", "--steps", "100000", "--out", str(log),
+                          "--no-plot"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        while not (log.exists() and log.stat().st_size > 30_000) and p.poll() is None:
+            time.sleep(0.02)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
+        p.wait()
+    assert p.returncode == code and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    got, out, _ = run(capsys, "check", log)
+    assert got == 0 and "all rules hold" in out and "note: the run was interrupted at step" in out
+
+
+def test_replay_of_a_log_that_grows_between_its_two_readings(chunked_log, tmp_path, capsys, monkeypatch):
+    """A log still being written: replay surveys it, then reads it again; by then it has grown."""
+    import fggrl.audit.replay as replay
+
+    data = chunked_log.read_bytes()
+    log = tmp_path / "growing.mcap"
+    log.write_bytes(data[: len(data) // 2])
+    survey = replay.survey_of
+
+    def survey_then_grow(messages, real_robot):
+        found = survey(messages, real_robot)
+        log.write_bytes(data[: len(data) * 3 // 4])  # the writer went on meanwhile
+        return found
+
+    monkeypatch.setattr(replay, "survey_of", survey_then_grow)
+    code, out, _ = run(capsys, "replay", log)
+    assert code == 0 and "replay identical" in out and "differs" not in out
+    first, second = out.splitlines()
+    assert "has no footer" in first and "replayed the recovered part, up to its last complete record" in first
+
+
+def test_replay_of_a_log_still_being_written(tmp_path, capsys):
+    log = tmp_path / "live.mcap"
+    p = subprocess.Popen([sys.executable, "-m", "fggrl", "run", "--seed", "3", "--steps", "100000", "--out", str(log),
+                          "--no-plot"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        while not (log.exists() and log.stat().st_size > 100_000) and p.poll() is None:
+            time.sleep(0.02)
+        code, out, _ = run(capsys, "replay", log)
+    finally:
+        p.kill()
+        p.wait()
+    assert code == 0 and "replay identical" in out and "differs" not in out, out
+
+
+@pytest.mark.parametrize("seed", ["", "abc", "1.5", "-3", " 4", "\u00b2", "9" * 5000, "0x10"])
+def test_replay_of_a_log_whose_seed_is_not_a_whole_number(short_log, tmp_path, capsys, seed):
+    bad = tmp_path / "seed.mcap"
+    rewrite(short_log, bad, metadata={**read_log(short_log).metadata, "seed": seed})
+    err = refused(capsys, 2, "replay", bad)
+    assert str(bad) in err and "seed" in err and len(err) < 400
+
+
+# --- tracebacks and hangs ---------------------------------------------------------------------------
+
+COMMANDS = [["log", "info"], ["log", "export", "--topic", STEP, "--csv"], ["check"], ["replay"]]
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c[:2]))
+def test_a_fifo_given_as_a_log(tmp_path, capsys, command):
+    fifo = tmp_path / "fifo.mcap"
+    os.mkfifo(fifo)
+    done = threading.Event()
+
+    def unblock():  # should the command open the FIFO and wait for a writer, give it one, so the test fails
+        if not done.wait(10):
+            with open(fifo, "wb"):
+                pass
+
+    threading.Thread(target=unblock, daemon=True).start()
+    t = time.monotonic()
+    try:
+        err = refused(capsys, 2, *command, fifo)
+    finally:
+        done.set()
+    assert "is a FIFO, not a log file" in err and time.monotonic() - t < 5
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c[:2]))
+@pytest.mark.parametrize("path, kind", [("/dev/null", "a device"), ("/dev/zero", "a device"), (".", "a directory")])
+def test_a_device_or_folder_given_as_a_log(capsys, command, path, kind):
+    assert kind in refused(capsys, 2, *command, path)
+
+
+# --- accepted, though absurd --------------------------------------------------------------------------
+
+def test_check_max_minus_one(short_log, capsys):
+    assert "--max -1" in refused(capsys, 2, "check", "--max", "-1", short_log)
+
+
+@pytest.mark.parametrize("argv, complaint", [
+    (["--deficient", "0"], "legs are numbered 1..6"),
+    (["--deficient", "7"], "legs are numbered 1..6"),
+    (["--deficient", "3", "--locked", "0"], "support positions are 1..5"),
+    (["--deficient", "3", "--locked", "6"], "support positions are 1..5"),
+    (["--locked", "2"], "--locked needs --deficient"),
+    (["--deficient", "3", "--deficient", "3"], "leg 3 is named twice"),
+    (["--deficient", "3", "--deficient", "4"], "one failed leg"),
+])
+def test_optimum_given_absurd_legs(capsys, argv, complaint):
+    assert complaint in refused(capsys, 2, "optimum", "--speed", "1", *argv)
+
+
+def _edited_robot(tmp_path, old: str, new: str) -> Path:
+    from fggrl.specs.robot import load_robot
+
+    text = Path(load_robot().source).read_text()
+    assert old in text
+    path = tmp_path / "edited.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def test_optimum_of_a_robot_with_min_margin_9999(tmp_path, capsys):
+    robot = _edited_robot(tmp_path, "min_margin_cm = 2.0", "min_margin_cm = 9999")
+    code, out, _ = run(capsys, "verify", "--robot", robot)
+    assert code == 0 and "stable (margin >= min) 0 " in out
+    code, out, _ = run(capsys, "optimum", "--robot", robot)
+    assert code == 0 and out.count("no stable cycle exists") == 4  # every speed, as verify says
+
+
+def test_optimum_of_a_robot_with_a_leg_moved(tmp_path, capsys):
+    from fggrl.model.geometry import state_margin
+    from fggrl.specs.robot import load_robot
+
+    robot = _edited_robot(tmp_path, "x_cm = -10.0\ny_cm = -17.0", "x_cm = -10.0\ny_cm = 17.0")
+    edited = load_robot(robot)
+    code, out, _ = run(capsys, "optimum", "--robot", robot, "--json")
+    results = json.loads(out)
+    assert code == 0 and [r["exists"] for r in results] == [True, True, False, False]
+    for r in results:  # every state of each optimum stands on the robot given
+        assert all(state_margin(edited, tuple(s)) >= edited.min_margin_cm for s in r["cycle"])
+        assert r["value"] is None or r["value"] >= edited.min_margin_cm
