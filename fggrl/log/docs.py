@@ -52,7 +52,9 @@ _FOOTER = f"""
 Specs are stored as attachments (name = file name). Messages go into small zstd chunks and the writer
 flushes the current chunk every {FLUSH_INTERVAL} s while there is something new, so a run that is killed leaves a
 file whose events up to about {FLUSH_INTERVAL} s before the end can be read back (`fggrl.log.reader.read_log`,
-`fggrl log info`).
+`fggrl log info`). A damaged record whose frame holds (a chunk failing its CRC, a message that is not
+JSON) is skipped and reading goes on after it; a cut stops the reading there. What was lost is said in
+one line. A path that is not a regular file (a folder, a FIFO, a device) is refused at once (exit 2).
 
 ## The end of a run, and what check and replay read
 
@@ -60,12 +62,19 @@ Every `/fggrl/run` event other than `start` carries the seal of the run: `steps`
 `/fggrl/step` records written before it, and `digest`, the SHA-256 of their compact JSON texts each
 followed by a newline (`fggrl.log.seal`). `fggrl check` validates every record against its topic's
 schema, recomputes the seal and fails a log whose end does not close exactly the step records it
-holds; it prints the topics no rule reads as "not audited". `fggrl replay` compares every event except
+holds; it prints the topics no rule reads as "not audited". A record that cannot be read is a
+violation (rule `readable`) named by its topic and byte offset, and the audit goes on after it; a run
+stopped by Ctrl-C or a signal passes, noted as interrupted at its step. `fggrl replay` compares every event except
 `/fggrl/run`, `/fggrl/serial` and the view topics (and what a real or physics robot measured:
 `/fggrl/phase`, `/fggrl/physics`); a run halted by Ctrl-C, a signal or a fault is compared up to the
-supervisor's `halt`, a killed run up to the last event its file holds. Both read the log as a stream, in memory that does not grow with its size.
+supervisor's `halt`, a killed run (or one still being written) up to the last complete record its
+file held when the replay began. Both read the log as a stream, in memory that does not grow with its size.
 
 ## Export
+
+Exports go to standard output, or with `-o FILE` to a temporary file beside FILE renamed into place
+when it is whole (an error or a Ctrl-C leaves FILE as it was); `-o -` is standard output, and an
+output that is the log itself (also through a link) is refused.
 
 `fggrl log export LOG --topic T --format csv` (or `--csv`) writes one row per message: `log_time_ns`,
 then the fields in the order above. A state is one cell `4 3 0 4 0 5` (space-separated, read by pandas
