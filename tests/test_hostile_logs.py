@@ -228,7 +228,7 @@ def test_check_of_a_run_interrupted_at_every_event_of_a_step(three_steps, tmp_pa
         monkeypatch.setattr(Recorder, "__call__", call)
         code, out, _ = run(capsys, "check", log)
         assert code == 0 and "all rules hold" in out, (k, out)
-        assert "note: the run was interrupted at step " in out, (k, out)
+        assert "note: the run was interrupted (Ctrl-C at step " in out, (k, out)
 
 
 def test_replay_of_a_log_that_grows_between_its_two_readings(chunked_log, tmp_path, capsys, monkeypatch):

@@ -233,8 +233,9 @@ class _LogAudit:
             rep.violations.append(Violation(None, None, "records", f"the log holds no step{ended}: there is "
                                                                    "nothing to check"))
         if closing is not None and closing["event"] == "interrupted":
-            rep.notes.append(f"the run was interrupted at step {closing['steps']} ({closing['detail']}): checked "
-                             "up to there")
+            whole = closing["steps"] if closing["steps"] is not None else rep.steps
+            rep.notes.append(f"the run was interrupted ({closing['detail']}) after {whole} whole steps: checked up "
+                             "to there")
         if complete and closing is None:
             rep.violations.append(Violation(None, None, "end", "the file is complete but the run has no end event"))
         elif closing is None:

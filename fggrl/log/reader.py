@@ -256,7 +256,10 @@ class _Reader:
     def _ends_with_footer(self) -> bool:
         if self.size < len(MCAP0_MAGIC) * 2 + _FOOTER:
             return False
-        tail = self._bytes(self.size - len(MCAP0_MAGIC) - _FOOTER, self.size)
+        try:
+            tail = self._bytes(self.size - len(MCAP0_MAGIC) - _FOOTER, self.size)
+        except _Stop:  # cut since it was opened: the reading will say so
+            return False
         return tail[-len(MCAP0_MAGIC):] == MCAP0_MAGIC and struct.unpack_from("<BQ", tail) == (Opcode.FOOTER, 20)
 
     def _bytes(self, start: int, end: int) -> bytes:
