@@ -155,15 +155,19 @@ def test_run_out_an_existing_log(log_copy, capsys, tmp_path):
     assert str(log_copy) in err and log_copy.read_bytes() == before
 
 
-def test_log_cut_while_it_is_read(log_copy):
-    """Another program cuts the log while it is read: what was read is kept, the rest said lost."""
+def test_log_cut_while_it_is_read(chunked_log, tmp_path):
+    """Another program cuts the log while it is read (the export over its input did): what was read is
+    kept, the rest said lost, in one line."""
     from fggrl.log.reader import stream_log
 
-    log = stream_log(log_copy)
+    copy = tmp_path / "cut.mcap"
+    copy.write_bytes(chunked_log.read_bytes())
+    log = stream_log(copy)
     first = [next(log.messages) for _ in range(10)]
-    os.truncate(log_copy, log_copy.stat().st_size // 3)
+    os.truncate(copy, copy.stat().st_size // 3)
     rest = list(log.messages)
-    assert len(first) == 10 and len(rest) < 1200 and not log.complete and "byte" in log.recovered
+    assert len(first) == 10 and 10 + len(rest) < len(read_log(chunked_log).messages) // 2
+    assert not log.complete and "while it is read" in log.recovered and "\n" not in log.recovered
 
 
 # --- false verdicts ---------------------------------------------------------------------------------
