@@ -16,13 +16,14 @@ class Stop(Exception):
 
 
 @settings(max_examples=60, deadline=None)
-@given(chunks=st.lists(st.text(min_size=1, max_size=50), min_size=1, max_size=8), fail_at=st.integers(0, 8))
+@given(chunks=st.lists(st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=50), min_size=1,
+                       max_size=8), fail_at=st.integers(0, 8))
 def test_the_target_is_the_old_file_or_the_whole_new_one(tmp_path_factory, chunks, fail_at):
     folder = tmp_path_factory.mktemp("out")
     target = folder / "table.csv"
     target.write_text("old\n")
     try:
-        with replacing(target) as f:
+        with replacing(target, "w", newline="", encoding="utf-8") as f:
             for i, chunk in enumerate(chunks):
                 if i == fail_at:
                     raise Stop
@@ -30,7 +31,7 @@ def test_the_target_is_the_old_file_or_the_whole_new_one(tmp_path_factory, chunk
     except Stop:
         assert target.read_text() == "old\n"
     else:
-        assert target.read_text() == "".join(chunks)
+        assert target.read_bytes().decode("utf-8") == "".join(chunks)
     assert [p.name for p in folder.iterdir()] == ["table.csv"]  # no temporary left either way
 
 
