@@ -221,15 +221,12 @@ class _Reader:
         pos = len(MCAP0_MAGIC)
         while True:
             opcode, end = self._frame(pos)
-            if opcode not in _OPCODES:
-                record, problem = None, f"the record at {self._at(pos)} has unknown type 0x{opcode:02x}"
-            else:
-                try:
-                    record, problem = next(records), None
-                except Exception as e:  # the mcap parser on untrusted bytes: any failure is damage
-                    record, problem = None, f"the {_OPCODES[opcode]} record at {self._at(pos)} cannot be parsed ({e})"
-                if problem is None and buf.tell() != end:
-                    problem = f"the {_OPCODES[opcode]} record at {self._at(pos)} overruns its length"
+            try:
+                record, problem = next(records), None
+            except Exception as e:  # the mcap parser on untrusted bytes: any failure is damage
+                record, problem = None, f"the {_OPCODES[opcode]} record at {self._at(pos)} cannot be parsed ({e})"
+            if problem is None and buf.tell() != end:
+                problem = f"the {_OPCODES[opcode]} record at {self._at(pos)} overruns its length"
             if problem is not None:
                 if pos == len(MCAP0_MAGIC) or not self.has_metadata or self.data_end is not None:
                     raise _Stop("damaged", pos, problem)
@@ -286,9 +283,10 @@ class _Reader:
         if pos + 9 > size:
             raise _Stop("truncated", pos, f"it ends inside the record header at {self._at(pos)}")
         opcode, length = struct.unpack("<BQ", self._bytes(pos, pos + 9))
+        if opcode not in _OPCODES:
+            raise _Stop("damaged", pos, f"the record at {self._at(pos)} has unknown type 0x{opcode:02x}")
         if length > size - pos - 9:
-            kind = _OPCODES.get(opcode, f"0x{opcode:02x}")
-            raise _Stop("truncated", pos, f"the {kind} record at {self._at(pos)} claims {length} bytes, "
+            raise _Stop("truncated", pos, f"the {_OPCODES[opcode]} record at {self._at(pos)} claims {length} bytes, "
                                           "past the end of the file (cut off mid-write, or a damaged length)")
         return opcode, pos + 9 + length
 
