@@ -131,9 +131,12 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
     rep = Report()
     setup = setup or _load_setup(contents, rep)
     if setup is None:
-        for topic, _, _ in contents.messages:
+        for topic, _, msg in contents.messages:
             rep.events += 1
-            rep.topics[topic] += 1
+            if type(msg) is Undecodable:
+                rep.violations.append(_unreadable(msg, None, None))
+            else:
+                rep.topics[topic] += 1
         return rep
     if setup.learning.readings.fall_distributes_reward:
         rep.notes.append("reading fall_distributes_reward is on: reward shares of falls are not audited")
@@ -168,9 +171,7 @@ class _LogAudit:
         rep.events += 1
         if record.topic:
             rep.topics[record.topic] += 1
-        episode, step = key if key is not None else (None, None)
-        what = f"a {record.topic} record" if record.topic else "a record"
-        rep.violations.append(Violation(episode, step, "readable", f"{what} cannot be read: {record.reason}"))
+        rep.violations.append(_unreadable(record, *(key if key is not None else (None, None))))
         if record.topic is not None and record.topic not in AUDITED:
             return  # no rule reads it
         after_step = any(t == T.STEP for t, _ in self.group)
@@ -267,6 +268,11 @@ class _LogAudit:
                                                 f"{', identical' if same else ' that contradict each other'}"))
             rep.violations += ep.step(self.group)
         rep.steps += bool(records)
+
+
+def _unreadable(record: Undecodable, episode: int | None, step: int | None) -> Violation:
+    what = f"a {record.topic} record" if record.topic else "a record"
+    return Violation(episode, step, "readable", f"{what} cannot be read: {record.reason}")
 
 
 def _is_int(x) -> bool:
