@@ -17,8 +17,8 @@ from fggrl.episode import Setup, setup_from_texts
 from fggrl.errors import FggrlError
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
-from fggrl.log.seal import Seal, step_text
 from fggrl.log.reader import Undecodable
+from fggrl.log.seal import Seal, step_text
 from fggrl.log.validate import Validator
 from fggrl.model.geometry import EPS, state_margin
 from fggrl.model.state import INITIAL_STATE, encode, fmt
