@@ -8,6 +8,7 @@ from pathlib import Path
 
 from fggrl import __version__
 from fggrl.commands import command_line
+from fggrl.outputs import write_replacing
 
 
 def save_png(fig, path: str | Path, title: str, dpi: int = 100, command: str | None = None) -> Path:
@@ -21,6 +22,6 @@ def save_png(fig, path: str | Path, title: str, dpi: int = 100, command: str | N
     if command:
         metadata["Command"] = command
     path = Path(path)
-    fig.savefig(path, dpi=dpi, metadata=metadata)
+    write_replacing(path, lambda where: fig.savefig(where, dpi=dpi, metadata=metadata))  # never a half-written plot
     return path
 

@@ -34,6 +34,7 @@ from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.episode import Setup
 from fggrl.errors import SpecError
 from fggrl.specs.paths import named_by, user_path
+from fggrl.outputs import replacing
 from fggrl.specs.experiment import check_name
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -179,7 +180,7 @@ def rows(sweep: Sweep, results: list[MonteCarlo]) -> list[dict]:
 
 
 def write_csv(table: list[dict], path: Path) -> Path:
-    with open(path, "w", newline="") as fh:
+    with replacing(path, "w", newline="") as fh:  # never a half-written table
         w = csv.DictWriter(fh, fieldnames=list(table[0]))
         w.writeheader()
         w.writerows(table)
