@@ -111,7 +111,8 @@ def test_a_diverging_simulation_is_one_line_and_a_backend_fault(robot, specs):
     import dataclasses
 
     hw, phys = specs
-    wild = dataclasses.replace(phys, timestep_s=0.02, armature_kgm2=0.0, stall_torque_nm=50.0, saturation_rad=1e-3)
+    wild = dataclasses.replace(phys, timestep_s=0.02, armature_kgm2=0.0, stall_torque_nm=50.0, saturation_rad=1e-3,
+                               no_load_speed_rad_s=1e3)
     with pytest.raises(PhysicsDiverged, match="diverged"):
         PhysicsRobot(robot, hw, wild).stands((3, 3, 3, 0, 0, 5))
     backend = MujocoBackend(robot, hw, wild)

@@ -59,7 +59,8 @@ def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_p
 def test_a_diverging_run_stops_in_one_line_with_its_log_kept(tmp_path, capsys):
     wild = _hardware(tmp_path, "stall_torque_nm = 0.755", "stall_torque_nm = 50.0")
     wild.write_text(wild.read_text().replace("armature_kgm2 = 0.0005", "armature_kgm2 = 0.0")
-                    .replace("saturation_deg = 3.0", "saturation_deg = 0.05").replace("timestep_ms = 2.0",
+                    .replace("saturation_deg = 3.0", "saturation_deg = 0.05")
+                    .replace("no_load_speed_deg_s = 250.0", "no_load_speed_deg_s = 60000.0").replace("timestep_ms = 2.0",
                                                                                      "timestep_ms = 20.0"))
     out = tmp_path / "wild.mcap"
     code = main(["run", "--backend", "mujoco", "--hardware", str(wild), "--steps", "5", "--no-plot", "--out", str(out)])

@@ -80,6 +80,11 @@ class RobotBackend(ABC):
     def stand_up(self, state: tuple[int, ...]) -> None:
         """After a fall: stand the robot up again at ``state`` (P(n), section 5 Step 3)."""
 
+    def simulated_ns(self) -> int | None:
+        """The robot's simulated clock in ns (a physics robot: time simulated since the run began), or None if
+        it has none; a run logs on it (the ``simulated`` clock) when it has one."""
+        return None
+
     def set_deficient(self, legs) -> None:
         """An experiment's leg failure. Only a simulated robot can fail a leg; a real one ignores it."""
 

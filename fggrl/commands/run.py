@@ -163,7 +163,9 @@ def _run(args, stops) -> int:
     command = _command(args, setup, steps)
     recorder = Recorder()
     backend = _backend(args, setup, recorder)
-    recorder.clock = "wall" if backend.realtime else "logical"
+    simulated = backend.simulated_ns() is not None  # the physics robot: log on its simulated clock
+    recorder.clock = "wall" if backend.realtime else "simulated" if simulated else "logical"
+    recorder.simulated = backend.simulated_ns
     recorder.view = _scene(args, setup, backend)
     from fggrl.view.live import open_live
 

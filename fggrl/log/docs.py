@@ -26,6 +26,10 @@ Message log times depend on the run, and the metadata key `clock` says which:
   (n counts the events within the step), so two runs with one seed give identical logs; Foxglove
   shows such a log as starting in 1970, one second per step. The phases of an iteration are then
   nanoseconds apart.
+- `simulated`: the physics robot (`--backend mujoco`) keeps a simulated clock, and its run is stamped
+  with it: ns of simulated time since the run began, each phase's /fggrl/physics message at the end
+  of its phase, every other event at the simulated time it was emitted (strictly increasing), so
+  Foxglove's timeline shows how long each phase took in physics.
 
 Logs written before the `clock` key existed are on the logical clock when they start before 2000.
 

@@ -59,6 +59,8 @@ def format_info(d: dict) -> str:
             return "(no messages)"
         if d["clock"] == "logical":  # fggrl run stamps step * 1 s + event number
             return f"log times {start / 1e9:.3f} to {(start + span * 1e9) / 1e9:.3f} s (a logical clock)"
+        if d["clock"] == "simulated":  # the physics robot's simulated time since the run began
+            return f"log times {start / 1e9:.3f} to {(start + span * 1e9) / 1e9:.3f} s (simulated time)"
         return f"{datetime.fromtimestamp(start / 1e9, timezone.utc):%Y-%m-%d %H:%M:%S} UTC, {span:.3f} s (wall clock)"
 
     rows = [

@@ -172,13 +172,19 @@ TOPICS: tuple[Topic, ...] = (
     Topic(PHYSICS, "fggrl.Physics", "The physics robot (MuJoCo) after one phase of an iteration: body pose, feet down.", (
         _STEP, _ATTEMPT,
         ("phase", _enum("touchdown", "lift", "retract"), "the phase just completed (retract: after the settle time)"),
-        ("time_s", _NUMBER, "simulated time since the robot last stood up, s"),
+        ("time_s", _NUMBER, "simulated time since the run began at the end of this phase, s (the message's log "
+                            "time on the simulated clock)"),
         ("position_cm", {"type": "array", "items": _NUMBER, "minItems": 3, "maxItems": 3},
          "body origin in the world, cm (floor z = 0)"),
-        ("tilt_deg", _NUMBER, "angle between the body's z axis and the vertical, degrees"),
-        ("feet_down", {"type": "array", "items": _int(1, 6), "maxItems": 6}, "legs whose foot touches the floor"),
-        ("body_down", {"type": "boolean"}, "the body (its switches) touches the floor"),
-        ("fell", {"type": "boolean"}, "body down, or tilted past the spec's limit"),
+        ("tilt_deg", _NUMBER, "angle between the body's z axis and the floor's normal, degrees"),
+        ("feet_down", {"type": "array", "items": _int(1, 6), "maxItems": 6},
+         "legs whose foot's touch sensor reads a force"),
+        ("switches", {"type": "array", "items": _int(1, 8), "maxItems": 8},
+         "body switches closed since the iteration began (latched), numbered in the order of the spec's inputs"),
+        ("body_down", {"type": "boolean"}, "a body switch closed (switches not empty)"),
+        ("fell", {"type": "boolean"}, "a switch closed; after the settle also: tilted past the spec's limit, or "
+                                      "resting on a lifted foot"),
+        ("fell_by", {"type": ["string", "null"], "enum": ["switch", "tilt", "lifted_foot", None]}, "what decided the fall; null if none"),
     )),
     Topic(RUN, "fggrl.Run", "The run's start and end.", (
         ("event", _enum("start", "end", "interrupted", "fault"), "start; normal end; Ctrl-C or signal; error"),
@@ -245,8 +251,9 @@ METADATA_KEYS: dict[str, str] = {
     "seed": "the run's random seed",
     "command": "the command line of the run",
     "backend": "the robot backend (sim, serial or mujoco)",
-    "clock": "what log times mean: `wall` (ns since the Unix epoch: a robot driven in real time) or `logical` "
-             "(a simulated run: step * 1 s + the event's number within the step, in ns)",
+    "clock": "what log times mean: `wall` (ns since the Unix epoch: a robot driven in real time), `logical` "
+             "(a simulated run: step * 1 s + the event's number within the step, in ns) or `simulated` (the "
+             "physics robot: ns of simulated time since the run began)",
     "spec.<name>": "TOML text of each spec the run used (e.g. spec.robot, spec.learning, spec.experiment)",
     "spec.machine.<name>": "TOML text of each state machine definition (e.g. spec.machine.leg)",
 }

@@ -5,41 +5,60 @@ as 0, the return position it is held in): 7,776 of them for one deficient leg.
 
 For each state the physics robot is put at rest in it (supporting feet on their positions, the other
 legs lifted, deficient legs held up), left alone for the settle time, and judged (fggrl.physics.robot).
-For transitions P -> Q at a speed, the robot stands in P and plays the iteration's phases. This is the
-nominal robot: the spec's indefiniteness is left out. Rows are
-grouped by the model's margin value (section 2; None when one side has no support), so one reads at
-which margin physics starts to fall, and where physics and the model's 2 cm minimum disagree.
+For transitions P -> Q at a speed, the robot stands in P and plays the iteration's phases. The spec's
+per-iteration indefiniteness is left out. By default this is the nominal robot; with ``robots = N``
+each sample is stood on N robots drawn within the spec's tolerances (fggrl.physics.variation), so a
+row counts N trials per state. Rows are grouped by the model's margin value (section 2; None when one
+side has no support), each with its fall rate and a 95 % Wilson interval (never outside [0, 1]; the
+trials of one state on several robots are not independent, so the interval is narrower than a
+cluster-aware one would be), so one reads at which margin physics starts to fall, where the fall rate
+crosses 50 % (``crossing``), and where physics and the model's 2 cm minimum disagree. Each fall counts
+the criterion that decided it (switch, tilt, lifted_foot: fggrl.physics.robot).
 
-The work is split into chunks over processes; each process builds its model once and reuses it (a
-stand is an mj_resetData plus setting qpos directly).
+The work is split into chunks of (robot, states) over processes; each process builds each robot's
+model once and reuses it (a stand is an mj_resetData plus setting qpos directly). Each chunk draws its
+backlash from its own stream, so the result does not depend on --jobs.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections import defaultdict
+from collections import Counter, defaultdict
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fggrl.backends.base import Iteration
+from fggrl.batch.stats import wilson
 from fggrl.hardware.spec import Hardware
 from fggrl.model.geometry import Robot, is_stable, margin_table
 from fggrl.model.state import DIGITS, N_STATES, RETURN, decode, encode, fmt
 from fggrl.model.stepping import successors
-from fggrl.physics.robot import PhysicsRobot
+from fggrl.physics.robot import FallCriterion, PhysicsRobot, Pose
 from fggrl.physics.spec import Physics
+from fggrl.physics.variation import NOMINAL, draw, robot_stream
 
 CHUNK = 512
+CHUNK_STREAM = 0xC4  # spawn key of a chunk's backlash draws, under its robot's stream
 
 
 @dataclass
 class Row:
     margin: float | None
-    states: int = 0
+    states: int = 0  # distinct states (or transitions) of this margin
+    trials: int = 0  # states x robots
     fell: int = 0
+
+    @property
+    def rate(self) -> float:
+        return self.fell / self.trials if self.trials else 0.0
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        """The 95 % Wilson interval of the fall rate (within [0, 1])."""
+        return wilson(self.fell, self.trials)
 
 
 @dataclass
@@ -50,6 +69,19 @@ class Comparison:
     rows: list[Row]
     min_margin_cm: float
     examples: dict[str, list[str]] = field(default_factory=dict)  # a few states per kind of disagreement
+    robots: int = 1
+    randomised: bool = False
+    fell_by: dict[str, int] = field(default_factory=dict)  # criterion -> falls it decided
+    on_lifted_foot: int = 0  # falls where a foot that should be lifted was down, whatever decided them
+
+    def crossing(self, level: float = 0.5) -> dict:
+        """Where the fall rate, falling with the margin, crosses ``level``: the margin (linear between the
+        two rows around it) and the margins where the 95 % interval's bounds cross it (the band)."""
+        rows = sorted((r for r in self.rows if r.margin is not None), key=lambda r: r.margin)
+        ms = [r.margin for r in rows]
+        return {"level": level, "margin_cm": crossing(ms, [r.rate for r in rows], level),
+                "band_cm": [crossing(ms, [r.ci95[0] for r in rows], level),
+                            crossing(ms, [r.ci95[1] for r in rows], level)]}
 
     @property
     def physics_falls_below(self) -> float | None:
@@ -67,55 +99,95 @@ class Comparison:
         return max(fell) if fell else None
 
     def disagreements(self) -> tuple[int, int]:
-        """(model stable but physics fell, model unstable but physics stood), counted over states."""
+        """(model stable but physics fell, model unstable but physics stood), counted over trials."""
         stable_fell = sum(r.fell for r in self.rows if r.margin is not None and r.margin >= self.min_margin_cm - 1e-9)
-        unstable_stood = sum(r.states - r.fell for r in self.rows
+        unstable_stood = sum(r.trials - r.fell for r in self.rows
                              if r.margin is None or r.margin < self.min_margin_cm - 1e-9)
         return stable_fell, unstable_stood
 
     def as_dict(self) -> dict:
         a, b = self.disagreements()
-        return {"samples": self.samples,
-                "by_margin": [{"margin": r.margin, "states": r.states, "fell": r.fell} for r in self.rows],
+        return {"samples": self.samples, "robots": self.robots, "randomised": self.randomised,
+                "by_margin": [{"margin": r.margin, "states": r.states, "trials": r.trials, "fell": r.fell,
+                               "rate": round(r.rate, 6), "ci95": [round(x, 6) for x in r.ci95]} for r in self.rows],
+                "fell_by": self.fell_by, "falls_on_a_lifted_foot": self.on_lifted_foot,
+                "fall_rate_50": self.crossing(0.5),
                 "physics_stands_from_cm": self.physics_falls_below,
                 "highest_margin_that_fell_cm": self.highest_fall_margin,
                 "model_stable_physics_fell": a, "model_unstable_physics_stood": b,
                 "examples": self.examples}
 
 
-# ----- the worker side: one PhysicsRobot per process
+def crossing(margins: list[float], values: list[float], level: float) -> float | None:
+    """The margin at which ``values`` (by ascending ``margins``) last fall from ``level`` or above to below it,
+    linear between the two margins around it; None if they never do."""
+    found = None
+    for (m0, v0), (m1, v1) in zip(zip(margins, values), zip(margins[1:], values[1:])):
+        if v0 >= level > v1:
+            found = m0 + (m1 - m0) * (v0 - level) / (v0 - v1)
+    return None if found is None else round(found, 4)
+
+
+# ----- the worker side: each robot's PhysicsRobot built once per process
 
 
 _WORKER: dict = {}
 
 
-def _init(robot: Robot, hw: Hardware, phys: Physics) -> None:
-    _WORKER["robot"] = PhysicsRobot(robot, hw, dataclasses.replace(phys, com_sd_m=0.0))  # the nominal robot
+def _init(robot: Robot, hw: Hardware, phys: Physics, seed: int, randomised: bool) -> None:
+    _WORKER.update(robot=robot, hw=hw, phys=dataclasses.replace(phys, com_sd_m=0.0), seed=seed,
+                   randomised=randomised, robots={})
 
 
-def _stand_chunk(args) -> list[bool]:
-    codes, deficient = args
-    pr = _WORKER["robot"]
-    return [pr.stands(decode(int(c)), deficient).fell for c in codes]
+def _robot(index: int, chunk: int) -> PhysicsRobot:
+    """Robot ``index`` (the nominal one unless randomised), its backlash stream that of ``chunk``."""
+    w = _WORKER
+    if index not in w["robots"]:
+        variation = draw(w["phys"].tolerances, w["seed"], index) if w["randomised"] else NOMINAL
+        w["robots"][index] = PhysicsRobot(w["robot"], w["hw"], w["phys"], variation=variation)
+    pr = w["robots"][index]
+    pr.reseed(np.random.SeedSequence(robot_stream(w["seed"], index).entropy,
+                                     spawn_key=(*robot_stream(w["seed"], index).spawn_key, CHUNK_STREAM, chunk)))
+    return pr
 
 
-def _transition_chunk(args) -> list[bool]:
-    pairs, v, deficient = args
-    pr = _WORKER["robot"]
+def _verdict(pose: Pose, pr: PhysicsRobot, legs) -> tuple[str | None, bool]:
+    """(what decided the fall or None, whether a foot that should be lifted was down)."""
+    return (None if pose.fell_by is None else str(pose.fell_by)), bool(set(pose.feet_down) - set(pr.supporting(legs)))
+
+
+def _stand_chunk(args) -> list[tuple[str | None, bool]]:
+    index, chunk, codes, deficient = args
+    pr = _robot(index, chunk)
+    out = []
+    for c in codes:
+        legs = decode(int(c))
+        out.append(_verdict(pr.stands(legs, deficient), pr, legs))
+    return out
+
+
+def _transition_chunk(args) -> list[tuple[str | None, bool]]:
+    index, chunk, pairs, v, deficient = args
+    pr = _robot(index, chunk)
     out = []
     for p, q in pairs:
         pr.stand(decode(int(p)), deficient)
         poses = pr.play(Iteration(1, 1, decode(int(p)), decode(int(q)), v, pr.robot.landing_rule))
-        out.append(poses[list(poses)[-1]].fell)
+        out.append(_verdict(poses[list(poses)[-1]], pr, decode(int(q))))
     return out
 
 
-def _map(fn, tasks, robot, hw, phys, jobs: int) -> list:
+def _map(fn, items: list, size: int, extra: tuple, robots: int, init: tuple, jobs: int) -> list[list]:
+    """``fn`` over chunks of ``items`` on every robot; per robot, the verdicts in the order of ``items``."""
+    tasks = [(k, i // size, items[i:i + size], *extra) for k in range(robots) for i in range(0, len(items), size)]
     if jobs <= 1:
-        _init(robot, hw, phys)
-        return [x for t in tasks for x in fn(t)]
-    with ProcessPoolExecutor(jobs, initializer=_init, initargs=(robot, hw, phys)) as pool:
-        return [x for part in pool.map(fn, tasks) for x in part]
+        _init(*init)
+        parts = [fn(t) for t in tasks]
+    else:
+        with ProcessPoolExecutor(jobs, initializer=_init, initargs=init) as pool:
+            parts = list(pool.map(fn, tasks))
+    per = -(-len(items) // size) if items else 0
+    return [[x for part in parts[k * per:(k + 1) * per] for x in part] for k in range(robots)]
 
 
 # ----- the driver side
@@ -153,37 +225,58 @@ def _order(item):
     return -math.inf if k is None else k
 
 
-def _group(codes, fell, margins, robot: Robot, deficient, what=fmt) -> Comparison:
+def _group(codes, verdicts: list[list], margins, robot: Robot, randomised: bool, what=fmt) -> Comparison:
+    """``verdicts[k][i]``: robot k on ``codes[i]``."""
     rows: dict = {}
     examples: dict[str, list[str]] = {"model_stable_physics_fell": [], "model_unstable_physics_stood": []}
-    for c, f in zip(codes, fell):
+    fell_by: Counter = Counter()
+    lifted = 0
+    for i, c in enumerate(codes):
         k = _key(margins[c])
         row = rows.setdefault(k, Row(k))
         row.states += 1
-        row.fell += bool(f)
         stable = is_stable(margins[c], robot)
-        kind = "model_stable_physics_fell" if stable and f else "model_unstable_physics_stood" if not stable and not f \
-            else None
-        if kind and len(examples[kind]) < 5:
-            examples[kind].append(f"{what(c)} ({'no support on one side' if k is None else f'{k:g} cm'})")
+        for per_robot in verdicts:
+            by, foot = per_robot[i]
+            row.trials += 1
+            row.fell += by is not None
+            fell_by[by] += by is not None
+            lifted += by is not None and foot
+            f = by is not None
+            kind = "model_stable_physics_fell" if stable and f else \
+                "model_unstable_physics_stood" if not stable and not f else None
+            label = f"{what(c)} ({'no support on one side' if k is None else f'{k:g} cm'})"
+            if kind and len(examples[kind]) < 5 and label not in examples[kind]:
+                examples[kind].append(label)
     ordered = [rows[k] for k in sorted(rows, key=lambda k: -math.inf if k is None else k)]
-    return Comparison(len(codes), ordered, robot.min_margin_cm, examples)
+    return Comparison(len(codes), ordered, robot.min_margin_cm, examples, len(verdicts), randomised,
+                      {str(c): fell_by.get(str(c), 0) for c in FallCriterion}, lifted)
+
+
+def _robots(robots: int | None) -> tuple[int, bool]:
+    if robots is not None and robots < 1:
+        raise ValueError(f"robots must be at least 1, got {robots}")
+    return (1, False) if robots is None else (robots, True)
 
 
 def compare_states(robot: Robot, hw: Hardware, phys: Physics, *, samples: int | None = None, seed: int = 1,
-                   deficient=(), jobs: int = 1) -> Comparison:
-    """Stand every state (or a stratified sample) in physics; group the falls by the model's margin."""
+                   deficient=(), jobs: int = 1, robots: int | None = None) -> Comparison:
+    """Stand every state (or a stratified sample) in physics, on the nominal robot or on ``robots`` robots
+    drawn within the spec's tolerances; group the falls by the model's margin."""
+    n, randomised = _robots(robots)
     margins = margin_table(robot, deficient)
     codes = stratified_sample(margins, samples, seed, distinct_states(deficient))
-    tasks = [(codes[i:i + CHUNK], tuple(deficient)) for i in range(0, len(codes), CHUNK)]
-    fell = _map(_stand_chunk, tasks, robot, hw, phys, jobs)
-    return _group(codes, fell, margins, robot, deficient, lambda c: fmt(int(c), deficient=deficient))
+    verdicts = _map(_stand_chunk, list(codes), CHUNK, (tuple(deficient),), n, (robot, hw, phys, seed, randomised),
+                    jobs)
+    return _group(codes, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient))
 
 
 def compare_transitions(robot: Robot, hw: Hardware, phys: Physics, *, v: int, samples: int, seed: int = 1,
-                        deficient=(), jobs: int = 1) -> Comparison:
+                        deficient=(), jobs: int = 1, robots: int | None = None) -> Comparison:
     """Transitions P -> Q at speed ``v``: P drawn among states stable in the model (stratified by the margin
-    of a uniformly drawn legal successor Q), the robot stood in P, the iteration played; rows by Q's margin."""
+    of a uniformly drawn legal successor Q), the robot stood in P, the iteration played; rows by Q's margin.
+    ``robots`` as for compare_states."""
+    n, randomised = _robots(robots)
     margins = margin_table(robot, deficient)
     rng = np.random.default_rng(seed)
     distinct = distinct_states(deficient)
@@ -193,10 +286,10 @@ def compare_transitions(robot: Robot, hw: Hardware, phys: Physics, *, v: int, sa
         succ = successors(decode(int(p)), v, robot.landing_rule)
         q = decode(int(rng.choice(succ)))
         pairs.append((int(p), encode(tuple(RETURN if i in deficient else s for i, s in enumerate(q, start=1)))))
-    tasks = [(pairs[i:i + CHUNK // 4], v, tuple(deficient)) for i in range(0, len(pairs), CHUNK // 4)]
-    fell = _map(_transition_chunk, tasks, robot, hw, phys, jobs)
+    verdicts = _map(_transition_chunk, pairs, CHUNK // 16, (v, tuple(deficient)), n,
+                    (robot, hw, phys, seed, randomised), jobs)
     qs = [q for _, q in pairs]
-    return _group(qs, fell, margins, robot, deficient, lambda c: fmt(int(c), deficient=deficient))
+    return _group(qs, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient))
 
 
-__all__ = ["Comparison", "Row", "compare_states", "compare_transitions", "stratified_sample"]
+__all__ = ["Comparison", "Row", "compare_states", "compare_transitions", "stratified_sample", "crossing"]

@@ -3,8 +3,17 @@
 A free-floating box body with its centre of mass at the body frame's origin (the model's centre of
 gravity, section 2), six legs of three hinge joints each (coxa yaw, femur pitch, tibia pitch; the
 spec's mounts, links and limits, the angle conventions of fggrl.hardware.kinematics), one position
-actuator per joint (the servo: force range its stall torque, gains from its torque and speed), a
-ball foot at each tibia's end, and a floor. The robot's geoms touch the floor, never each other.
+actuator per joint (the servo: its torque clamped at the stall torque, and the motor's back-EMF line
+as the joint's damping, stall torque / no-load speed, so a joint never turns faster than the
+datasheet's no-load speed), a ball foot at each tibia's end, and a floor. The robot's geoms touch the
+floor, never each other.
+
+The robot senses as the paper's robot does: the body's switches (``[physics.switches]``) are plungers
+beneath the body, each inside a site with a ``<touch>`` sensor (``switchN``, N = 1.. in the order of
+the hardware spec's inputs); each foot has a touch sensor too (``footN``), for the lifted-foot rule.
+A ``Variation`` (fggrl.physics.variation) builds the robot as drawn within the spec's tolerances: its
+link lengths, masses, friction and floor slope (gravity turned); its servo offsets and backlash are
+the controller's (fggrl.physics.robot).
 
 World frame: the floor is z = 0; at rest the hips are ``standing height + foot radius`` above it, so a
 foot whose centre is at the serial robot's ground target (z = -standing height in the body frame)
@@ -15,10 +24,12 @@ from __future__ import annotations
 
 from fggrl.hardware.spec import JOINTS, Hardware
 from fggrl.physics.spec import Physics
+from fggrl.physics.variation import NOMINAL, Variation
 
 CM = 0.01
 LINK_RADIUS_M = 0.004  # capsule radius of the drawn links: touches only matter for a robot lying down
 ROBOT, FLOOR = 2, 1  # contype bits: robot geoms collide with the floor and not with each other
+SITE_MARGIN = 1.05  # a touch sensor's site encloses its geom: contacts on the geom's surface fall within it
 
 
 def joint_name(leg: int, joint: str) -> str:
@@ -34,9 +45,9 @@ def _f(*xs: float) -> str:
     return " ".join(f"{x:.9g}" for x in xs)
 
 
-def _leg(hw: Hardware, phys: Physics, number: int) -> str:
+def _leg(hw: Hardware, phys: Physics, number: int, var: Variation) -> str:
     lh = hw.leg(number)
-    mc, mf, mt = phys.link_masses_kg
+    mc, mf, mt = (m * k for m, k in zip(phys.link_masses_kg, var.mass_scale[1 + 3 * (number - 1):4 + 3 * (number - 1)]))
     (cl, ch), (fl, fh), (tl, th) = lh.limits
     c, f, t = lh.coxa_cm * CM, lh.femur_cm * CM, lh.tibia_cm * CM
     r = LINK_RADIUS_M
@@ -52,40 +63,65 @@ def _leg(hw: Hardware, phys: Physics, number: int) -> str:
             <joint name="{names['tibia']}" axis="0 -1 0" range="{_f(tl, th)}"/>
             <geom type="capsule" fromto="0 0 0 {_f(t)} 0 0" size="{r}" mass="{mt}"/>
             <geom name="foot{number}" type="sphere" pos="{_f(t)} 0 0" size="{_f(phys.foot_radius_m)}" mass="0"
-                  friction="{_f(phys.foot_friction)} 0.005 0.0001"/>
-            <site name="foot{number}" pos="{_f(t)} 0 0"/>
+                  friction="{_f(phys.foot_friction + var.friction)} 0.005 0.0001"/>
+            <site name="foot{number}" pos="{_f(t)} 0 0" size="{_f(phys.foot_radius_m * SITE_MARGIN)}"/>
           </body>
         </body>
       </body>"""
 
 
-def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod") -> str:
-    """The MJCF text of the robot of ``hw`` with the physics of ``phys``, standing level above the floor."""
+def switch_name(k: int) -> str:
+    """The k-th body switch (1..), its geom, site and touch sensor: the k-th of the hardware spec's inputs."""
+    return f"switch{k}"
+
+
+def _switches(phys: Physics) -> str:
+    z = -phys.body_size_m[2] / 2
+    r = phys.switch_radius_m
+    return "".join(f"""
+      <geom name="{switch_name(k)}" type="sphere" pos="{_f(x, y, z)}" size="{_f(r)}" mass="0"/>
+      <site name="{switch_name(k)}" pos="{_f(x, y, z)}" size="{_f(r * SITE_MARGIN)}"/>"""
+                   for k, (x, y) in enumerate(phys.switches_m, start=1))
+
+
+def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variation = NOMINAL) -> str:
+    """The MJCF text of the robot of ``hw`` with the physics of ``phys``, standing level above the floor;
+    with ``variation``, the robot as drawn within the spec's tolerances (the controller still uses ``hw``)."""
     w, length, h = phys.body_size_m
-    legs = "".join(_leg(hw, phys, n) for n in range(1, 7))
+    built = variation.built(hw)
+    legs = "".join(_leg(built, phys, n, variation) for n in range(1, 7))
     actuators = "\n".join(
-        f'    <position name="{joint_name(n, j)}" joint="{joint_name(n, j)}" kp="{phys.kp:.9g}" kv="{phys.kv:.9g}" '
+        f'    <position name="{joint_name(n, j)}" joint="{joint_name(n, j)}" kp="{phys.kp:.9g}" '
         f'forcerange="{_f(-phys.stall_torque_nm, phys.stall_torque_nm)}" ctrlrange="{_f(*hw.leg(n).limits[k])}"/>'
         for n in range(1, 7) for k, j in enumerate(JOINTS))
+    sensors = "\n".join([f'    <touch name="{switch_name(k)}" site="{switch_name(k)}"/>'
+                         for k in range(1, len(phys.switches_m) + 1)]
+                        + [f'    <touch name="foot{n}" site="foot{n}"/>' for n in range(1, 7)])
+    gravity = "" if variation.floor_slope_rad == 0 else f' gravity="{_f(*variation.gravity())}"'
+    source = phys.servo_source.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;").replace("--", "- -")
     return f"""<mujoco model="{name}">
+  <!-- servos: {source} -->
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{phys.timestep_s:.9g}" integrator="implicitfast"/>
+  <option timestep="{phys.timestep_s:.9g}" integrator="implicitfast"{gravity}/>
   <default>
-    <joint armature="{phys.armature_kgm2:.9g}"/>
+    <joint armature="{phys.armature_kgm2:.9g}" damping="{phys.kv:.9g}"/>
     <geom contype="{ROBOT}" conaffinity="{FLOOR}" friction="{_f(phys.foot_friction)} 0.005 0.0001"/>
   </default>
   <worldbody>
     <geom name="floor" type="plane" size="5 5 0.1" contype="{FLOOR}" conaffinity="{ROBOT}"/>
     <body name="body" pos="0 0 {hip_height_m(hw, phys):.9g}">
       <freejoint name="body"/>
-      <geom name="body" type="box" size="{_f(w / 2, length / 2, h / 2)}" mass="{phys.body_mass_kg:.9g}"/>{legs}
+      <geom name="body" type="box" size="{_f(w / 2, length / 2, h / 2)}" mass="{phys.body_mass_kg * variation.mass_scale[0]:.9g}"/>{_switches(phys)}{legs}
     </body>
   </worldbody>
   <actuator>
 {actuators}
   </actuator>
+  <sensor>
+{sensors}
+  </sensor>
 </mujoco>
 """
 
 
-__all__ = ["mjcf", "joint_name", "hip_height_m"]
+__all__ = ["mjcf", "joint_name", "switch_name", "hip_height_m"]

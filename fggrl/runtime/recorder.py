@@ -3,7 +3,9 @@
 On the logical clock (simulated runs) an event's log time is ``step * 1 s + its number within the
 step`` (ns), so two runs with one seed write identical message streams; wall time goes only into the
 /fggrl/run events. A robot driven in real time is logged on the wall clock instead: ns since the Unix
-epoch, strictly increasing. The log's ``clock`` metadata says which. The run's specs and machine
+epoch, strictly increasing. A robot with a simulated clock (the physics robot) is logged on it (the
+``simulated`` clock): ns of simulated time since the run began, as the backend reads it when the event
+is emitted, strictly increasing. The log's ``clock`` metadata says which. The run's specs and machine
 definitions go into the file's metadata and attachments, so the file alone reproduces it. A ``view``
 (fggrl.view.scene) sees every event and adds its Foxglove messages at the event's log time.
 """
@@ -20,7 +22,7 @@ from fggrl.log import topics
 STEP_NS = 1_000_000_000
 TOML = "application/toml"
 RUN_CHUNK_SIZE = 1024 * 1024  # a run's log: the 3D scene repeats itself, and zstd finds it again within a chunk
-CLOCKS = ("logical", "wall")
+CLOCKS = ("logical", "wall", "simulated")
 
 
 class Recorder:
@@ -30,10 +32,11 @@ class Recorder:
     "logical" or "wall"; ``view(topic, message, ns)`` returns more ``(topic, message)`` to log at ``ns``.
     """
 
-    def __init__(self, writer=None, *, clock: str = "logical", view=None):
+    def __init__(self, writer=None, *, clock: str = "logical", view=None, simulated=None):
         if clock not in CLOCKS:
             raise ValueError(f"clock must be one of {CLOCKS}, not {clock!r}")
         self.writer, self.clock, self.view = writer, clock, view
+        self.simulated = simulated  # () -> ns: the backend's simulated clock, for clock = "simulated"
         self.step = self.seq = self.count = 0
         self._last_ns = 0
 
@@ -45,6 +48,8 @@ class Recorder:
     def __call__(self, topic: str, message: dict) -> None:
         if self.clock == "wall":
             ns = self._last_ns = max(time.time_ns(), self._last_ns + 1)
+        elif self.clock == "simulated":
+            ns = self._last_ns = max(self.simulated(), self._last_ns + 1)
         else:
             ns = self.step * STEP_NS + self.seq
         self.writer.write(topic, message, ns)
