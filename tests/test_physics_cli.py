@@ -29,12 +29,27 @@ def _hardware(tmp_path, old: str, new: str):
     ("size_cm = [9.0, 40.0, 3.0]", "size_cm = [9.0, 40.0, 15.0]", "physics.body.size_cm[2]"),
     ("timestep_ms = 2.0", "timestep_ms = nan", "physics.timestep_ms"),
     ("tibia_kg = 0.020", "tibia_kg = inf", "physics.links.tibia_kg"),
+    ("link_cm = 0.1 ", "link_cm = -0.1 ", "physics.tolerances.link_cm"),
+    ("backlash_deg = 1.0", "backlash_deg = -1.0", "physics.tolerances.backlash_deg"),
+    ("link_cm = 0.1 ", "link_cm = 1.6 ", "physics.tolerances.link_cm"),  # the coxa is 1.5 cm long
+    ("friction = 0.2 ", "friction = 0.9 ", "physics.tolerances.friction"),  # the feet's friction is 0.8
+    ("operating_force_n = 0.5", "operating_force_n = 0.0", "physics.switches.operating_force_n"),
+    ("position_cm = [[-3.5, -15.0], [3.5, -15.0], [-3.5, 15.0], [3.5, 15.0]]", "position_cm = [[-3.5, -15.0]]",
+     "physics.switches.position_cm"),
 ])
 def test_a_spec_physics_cannot_use_is_one_line_naming_file_and_key(tmp_path, capsys, old, new, key):
     path = _hardware(tmp_path, old, new)
     assert main(["physics", "compare", "--hardware", str(path), "--samples", "3", "--transitions", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(path) in err and f": {key}:" in err
+    assert main(["physics", "mjcf", "--hardware", str(path)]) == 2  # the same spec, the same line
+    assert capsys.readouterr().err.strip() == err
+
+
+def test_robots_0_is_one_line_and_exit_2(capsys):
+    assert main(["physics", "compare", "--robots", "0", "--samples", "3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "--robots 0" in err
 
 
 def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_path, capsys):
@@ -42,11 +57,26 @@ def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_p
     assert main(["run", "--backend", "mujoco", "--experiment", str(SPECS_DIR / "experiments/robot-study.toml"),
                  "--steps", "25", "--seed", "3", "--no-plot", "--out", str(out)]) == 0
     log = read_log(out)
-    assert log.metadata["backend"] == "mujoco" and log.complete
+    assert log.metadata["backend"] == "mujoco" and log.complete and log.metadata["clock"] == "simulated"
+    stamped = [(ns, m) for t, ns, m in log.messages if t == T.PHYSICS]
+    # each phase at its own simulated time (a few ns later when events before it share that time: a phase with
+    # no move, such as a touchdown without landing legs, takes none)
+    assert all(0 <= ns - round(m["time_s"] * 1e9) < 1000 for ns, m in stamped)
+    times = [m["time_s"] for _, m in stamped]
+    assert times == sorted(times)
+    by_iteration: dict = {}
+    for _, m in stamped:
+        by_iteration.setdefault((m["step"], m["attempt"]), []).append(m["time_s"])
+    whole = [b[-1] - b[0] for b in by_iteration.values() if len(b) == 3]
+    assert whole and min(whole) > 0.5  # lift and retraction with the settle take simulated time
+    every = [ns for _, ns, _ in log.messages]
+    assert every == sorted(every)
     poses = list(log.of(T.PHYSICS))
     falls = list(log.of(T.FALL))
     assert poses and {p["phase"] for p in poses} <= {"touchdown", "lift", "retract"}
     assert sum(p["fell"] for p in poses) == len(falls) > 0  # every physics fall is a logged fall, and back
+    assert all((p["fell_by"] is not None) == p["fell"] for p in poses)
+    assert all(p["body_down"] == bool(p["switches"]) for p in poses)
     settled = [p for p in poses if p["phase"] == "retract" and not p["fell"]]
     assert settled and all(6 not in p["feet_down"] for p in settled)  # the deficient leg never supports
     capsys.readouterr()
@@ -81,6 +111,27 @@ def test_physics_compare_json_has_one_row_per_margin_and_the_unsupported_row(cap
     assert rows[0]["fell"] == rows[0]["states"]  # no support on one side: physics falls too
     assert all(r["fell"] == 0 for r in rows if r["margin"] is not None and r["margin"] >= 4.5)
     assert out["transitions"]["samples"] == 6 and out["transitions"]["speed"] == 1
+
+
+def test_compare_on_randomised_robots_gives_rates_in_their_intervals_whatever_the_jobs(capsys):
+    argv = ["physics", "compare", "--samples", "40", "--transitions", "4", "--robots", "2", "--json"]
+    assert main([*argv, "--jobs", "1"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    assert main([*argv, "--jobs", "2"]) == 0
+    two = json.loads(capsys.readouterr().out)
+    for key in ("by_margin", "fell_by", "fall_rate_50"):
+        assert one[key] == two[key]
+        assert one["transitions"][key] == two["transitions"][key]
+    for out in (one, one["transitions"]):
+        assert out["robots"] == 2 and out["randomised"]
+        rows = out["by_margin"]
+        for r in rows:
+            lo, hi = r["ci95"]
+            assert r["trials"] == 2 * r["states"] and r["rate"] == pytest.approx(r["fell"] / r["trials"])
+            assert 0 <= lo <= r["rate"] <= hi <= 1
+        assert set(out["fell_by"]) == {"switch", "tilt", "lifted_foot"}
+        assert sum(out["fell_by"].values()) == sum(r["fell"] for r in rows)
+    assert one["transitions"]["samples"] == 4
 
 
 def test_robot_study_json_counts_every_episode_in_one_category(capsys):

@@ -68,18 +68,24 @@ def run(args) -> int:
         print(json.dumps({
             "episodes": n, "backend": study.backend, "seed": study.seed, "seconds": round(study.seconds, 3),
             "categories": cats, "successful": success, "paper": paper,
+            "robots": n if study.backend == "mujoco" and study.spec.randomised_robots else 1,
+            "randomised": study.backend == "mujoco" and study.spec.randomised_robots, "fell_by": study.fell_by,
             "per_episode": [{"episode": e.index, "deficient_leg": e.deficient_leg, "category": e.category,
-                             "learned_at": e.learned_at, "falls": e.falls, "resets": e.resets}
+                             "learned_at": e.learned_at, "falls": e.falls, "resets": e.resets, "fell_by": e.fell_by}
                             for e in study.episodes],
             "on_the_border": study.border}))
         return 0
-    lines = [f"{n} episodes of {study.spec.experiment.stem} on the {study.backend} robot, seed {study.seed}: "
+    robots = (", each on its own robot drawn within the spec's tolerances"
+              if study.backend == "mujoco" and study.spec.randomised_robots else "")
+    lines = [f"{n} episodes of {study.spec.experiment.stem} on the {study.backend} robot{robots}, seed {study.seed}: "
              f"{study.seconds:.1f} s on {jobs} processes",
              f"{'category':<12}  {'this run (95 % Wilson)':<32}  paper (section 7)"]
     for c in CATEGORIES:
         lines.append(f"{c.replace('_', ' '):<12}  {_interval(cats[c], n):<32}  {_interval(paper[c], n_paper)}")
     lines.append(f"{'successful':<12}  {_interval(success, n):<32}  "
                  f"{_interval(paper['perfect'] + paper['acceptable'], n_paper)}")
+    if study.fell_by:
+        lines.append("falls decided by: " + ", ".join(f"{k.replace('_', ' ')} {v:,}" for k, v in study.fell_by.items()))
     if study.border:
         lines.append("on-the-border states met (stood at some attempts, fell at others):")
         for b in study.border:

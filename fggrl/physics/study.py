@@ -13,7 +13,10 @@ by default. Its records are categorised as section 7 defines:
 - *not learned*: never.
 
 Every attempted transition is tallied by the state it tried to reach, so the study reports the
-"on-the-border" states it met: those that stood at some attempts and fell at others.
+"on-the-border" states it met: those that stood at some attempts and fell at others, and each fall by
+the criterion that decided it (switch, tilt, lifted_foot: fggrl.physics.robot). With
+``randomised_robots`` (the shipped study) each episode's robot is drawn within the hardware spec's
+tolerances from the episode's seed (fggrl.physics.variation): 30 episodes, 30 robots.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ STUDY_SCHEMA = {
     "deficient_legs": Field(ListOf(int, min_len=1)),
     "learn_within_steps": Field(int, minimum=1),
     "pattern_steps": Field(int, minimum=2),
+    "randomised_robots": Field(bool, required=False, default=False,
+                               doc="each episode on its own robot drawn within the hardware spec's tolerances"),
     "paper": Field({c: Field(int, minimum=0) for c in CATEGORIES}),
 }
 
@@ -51,6 +56,7 @@ class StudySpec:
     pattern_steps: int
     paper: dict[str, int]
     source: str = ""
+    randomised_robots: bool = False
 
 
 def _check(data: dict, path) -> None:
@@ -66,7 +72,7 @@ def load_study(path: Path | str | None = None) -> StudySpec:
     exp = exp if exp.is_absolute() else (Path(path).parent / exp if (Path(path).parent / exp).exists()
                                          else spec_path(None, d["experiment"]))
     return StudySpec(exp, d["episodes"], tuple(d["deficient_legs"]), d["learn_within_steps"], d["pattern_steps"],
-                     d["paper"], str(path))
+                     d["paper"], str(path), d["randomised_robots"])
 
 
 # ----- categories
@@ -113,6 +119,7 @@ class _Tally(RobotBackend):
         self.inner = inner
         self.attempts: Counter = Counter()
         self.falls: Counter = Counter()
+        self.fell_by: Counter = Counter()  # criterion -> falls it decided
         self.deficient: tuple[int, ...] = ()
 
     def start(self, state) -> None:
@@ -123,6 +130,8 @@ class _Tally(RobotBackend):
         state = tuple(0 if i in self.deficient else s for i, s in enumerate(iteration.after, start=1))
         self.attempts[state] += 1  # a deficient leg's command makes no difference: counted as lifted
         self.falls[state] += out.fell
+        if out.fell:
+            self.fell_by[out.detail.get("fell_by") or "model"] += 1  # the sim backend's falls are the model's
         return out
 
     def stand_up(self, state) -> None:
@@ -149,6 +158,7 @@ class Episode:
     resets: int
     attempts: dict  # attempted state (six leg-states) -> attempts
     falls_by_state: dict  # attempted state -> falls
+    fell_by: dict = field(default_factory=dict)  # criterion -> falls it decided
 
 
 @dataclass
@@ -165,6 +175,13 @@ class Study:
     def categories(self) -> dict[str, int]:
         c = Counter(e.category for e in self.episodes)
         return {k: c.get(k, 0) for k in CATEGORIES}
+
+    @property
+    def fell_by(self) -> dict[str, int]:
+        total: Counter = Counter()
+        for e in self.episodes:
+            total.update(e.fell_by)
+        return dict(sorted(total.items()))
 
 
 _WORKER: dict = {}
@@ -201,8 +218,11 @@ def _episode(args) -> Episode:
     recorder = _live_recorder(setup, w.get("live"), w["hardware_path"])
     if w["backend"] == "mujoco":
         from fggrl.backends.mujoco import MujocoBackend
+        from fggrl.physics.variation import NOMINAL, draw
 
-        inner: RobotBackend = MujocoBackend(setup.robot, *w["physics"], events=recorder, seed=seed)
+        hw, phys = w["physics"]
+        variation = draw(phys.tolerances, seed, 0) if spec.randomised_robots else NOMINAL
+        inner: RobotBackend = MujocoBackend(setup.robot, hw, phys, events=recorder, seed=seed, variation=variation)
     else:
         from fggrl.backends.sim import SimBackend
 
@@ -212,7 +232,8 @@ def _episode(args) -> Episode:
     robot.close()
     category, learned = categorise(records, spec)
     return Episode(index, leg, category, learned, sum(r.falls for r in records),
-                   sum(r.source == "reset" for r in records), dict(robot.attempts), dict(robot.falls))
+                   sum(r.source == "reset" for r in records), dict(robot.attempts), dict(robot.falls),
+                   dict(robot.fell_by))
 
 
 def _live_recorder(setup, live, hardware_path):

@@ -1,0 +1,48 @@
+"""The fall-rate curve of ``fggrl physics compare --plot``: fall rate by model margin, with its 95 % band.
+
+One line per comparison (standing still, transitions), its 95 % Wilson interval shaded, the 50 % level
+and the model's minimum margin (section 2) marked; the rows with no support on one side are left out
+(they have no margin). Matplotlib (Agg), imported lazily.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def fall_rate_plot(curves: dict, path: Path | str, title: str = "") -> Path:
+    """Write the curves ``{label: Comparison}`` to ``path`` (PNG)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.5))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    min_margin = None
+    for label, comparison in curves.items():
+        rows = sorted((r for r in comparison.rows if r.margin is not None), key=lambda r: r.margin)
+        ms = [r.margin for r in rows]
+        line, = ax.plot(ms, [100 * r.rate for r in rows], marker="o", markersize=3, label=label)
+        ax.fill_between(ms, [100 * r.ci95[0] for r in rows], [100 * r.ci95[1] for r in rows],
+                        color=line.get_color(), alpha=0.2, linewidth=0)
+        cross = comparison.crossing(0.5)["margin_cm"]
+        if cross is not None:
+            ax.axvline(cross, color=line.get_color(), linestyle=":", linewidth=1)
+        min_margin = comparison.min_margin_cm
+    ax.axhline(50, color="grey", linewidth=0.8, linestyle="--")
+    if min_margin is not None:
+        ax.axvline(min_margin, color="black", linewidth=0.8, label=f"model's minimum margin ({min_margin:g} cm)")
+    ax.set_xlim(-4, 8)
+    ax.set_ylim(-2, 102)
+    ax.set_xlabel("model stability margin (cm, section 2)")
+    ax.set_ylabel("fell in physics (%), 95 % Wilson band")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+__all__ = ["fall_rate_plot"]

@@ -1,0 +1,161 @@
+"""Falls sensed as the robot senses them, servos within their limits, robots drawn within the spec's tolerances."""
+
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fggrl.cli import main
+from fggrl.model.geometry import margin_table
+from fggrl.model.state import decode
+from fggrl.physics.mjcf import joint_name, mjcf, switch_name
+from fggrl.physics.robot import FallCriterion, PhysicsRobot, fall_criterion
+from fggrl.physics.spec import load_physics
+from fggrl.physics.variation import NOMINAL, draw
+
+
+@pytest.fixture(scope="module")
+def specs():
+    return load_physics()
+
+
+@pytest.fixture(scope="module")
+def physics(robot, specs):
+    return PhysicsRobot(robot, *specs)
+
+
+def test_the_switches_are_touch_sensors_beneath_the_body_one_per_input(physics, specs):
+    hw, phys = specs
+    m = physics.model
+    body = m.body("body").id
+    bottom = -phys.body_size_m[2] / 2
+    for k in range(1, len(hw.switches.inputs) + 1):
+        sensor = m.sensor(switch_name(k))
+        assert sensor.type == mujoco.mjtSensor.mjSENS_TOUCH
+        site = m.site(switch_name(k))
+        assert m.site_bodyid[site.id] == body and m.site_pos[site.id][2] == pytest.approx(bottom)
+        geom = m.geom(switch_name(k))
+        assert m.site_size[site.id][0] > m.geom_size[geom.id][0]  # the sensor's zone encloses the plunger
+    assert m.nsensor == len(hw.switches.inputs) + 6  # and one on each foot
+
+
+def test_physics_mjcf_prints_the_model_a_run_uses(robot, specs, physics, capsys, tmp_path):
+    assert main(["physics", "mjcf"]) == 0
+    text = capsys.readouterr().out
+    assert text == physics.xml
+    path = tmp_path / "robot.xml"
+    path.write_text(text)
+    m = mujoco.MjModel.from_xml_path(str(path))  # what MuJoCo's own viewer opens
+    assert (m.nu, m.nsensor) == (18, physics.model.nsensor)
+
+
+def test_a_body_on_the_floor_closes_its_switches_a_standing_one_does_not(physics, specs):
+    hw, phys = specs
+    pose = physics.stands((3, 3, 3, 3, 3, 3))
+    assert not pose.switches and not pose.fell
+    m, d = physics.model, physics.data
+    physics.stand((0, 0, 0, 0, 0, 0))
+    for n in range(1, 7):  # feet folded up above the body
+        for j, angle in (("femur", 1.4), ("tibia", -0.4)):
+            d.qpos[m.jnt_qposadr[m.joint(joint_name(n, j)).id]] = d.ctrl[m.actuator(joint_name(n, j)).id] = angle
+    d.qpos[2] = phys.body_size_m[2] / 2 + phys.switch_radius_m + 0.002  # the plungers 2 mm above the floor
+    mujoco.mj_forward(m, d)
+    physics.settle(0.1)
+    pose = physics.judge()
+    assert pose.switches == (1, 2, 3, 4) and pose.fell_by is FallCriterion.SWITCH and pose.body_down
+
+
+@given(switch=st.booleans(), settled=st.booleans(), tilt=st.floats(0, 0.2), feet=st.sets(st.integers(1, 6)),
+       supporting=st.sets(st.integers(1, 6)))
+def test_the_fall_rule_tries_switch_then_tilt_then_lifted_foot(switch, settled, tilt, feet, supporting):
+    limit = math.radians(3)
+    by = fall_criterion(switch, settled, tilt, limit, feet, supporting)
+    if switch:
+        assert by is FallCriterion.SWITCH
+    elif not settled:
+        assert by is None  # a statically unstable instant inside the iteration is compensated (section 5.1)
+    elif tilt > limit:
+        assert by is FallCriterion.TILT
+    else:
+        assert by is (FallCriterion.LIFTED_FOOT if feet - supporting else None)
+
+
+def test_a_servo_turns_no_faster_than_its_no_load_speed_and_the_move_waits_for_it(physics, specs):
+    hw, phys = specs
+    physics.stand((0, 5, 0, 5, 0, 5))
+    m, d = physics.model, physics.data
+    coxa = m.jnt_qposadr[m.joint(joint_name(1, "coxa")).id]
+    start = float(d.qpos[coxa])
+    fx, fy, fz = physics.foot_positions_cm()[1]
+    mx, my, _ = hw.leg(1).mount
+    a = -0.9  # leg 1 is lifted: turn its foot about the hip by 0.9 rad (52 deg) at once
+    far = (mx + (fx - mx) * math.cos(a) - (fy - my) * math.sin(a), my + (fx - mx) * math.sin(a) + (fy - my) * math.cos(a),
+           fz)
+    goal = physics.angles(1, far)[0]
+    t0 = physics.time_s
+    physics.move({1: far}, 0.02)  # commanded in one servo frame
+    elapsed = physics.time_s - t0
+    turned = abs(goal - start)
+    assert turned > math.radians(30)
+    assert elapsed >= turned / phys.no_load_speed_rad_s - 0.02  # it took the time the servo needs, not 20 ms
+    assert abs(d.qpos[coxa] - goal) <= phys.saturation_rad  # and waited until the servo got there
+    # the torque-speed line: no joint of the robot ever outruns the no-load speed
+    speeds = []
+    physics.stand((0, 5, 0, 5, 0, 5))
+    d.ctrl[m.actuator(joint_name(1, "coxa")).id] = goal
+    for _ in range(40):
+        physics._step(physics._frame // 4 or 1)
+        speeds.append(np.abs(d.qvel[6:]).max())
+        assert np.abs(d.actuator_force).max() <= phys.stall_torque_nm + 1e-9
+    assert max(speeds) <= phys.no_load_speed_rad_s * 1.05
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), index=st.integers(0, 50))
+def test_a_randomised_robot_lies_within_the_spec_tolerances(specs, seed, index):
+    hw, phys = specs
+    t = phys.tolerances
+    v = draw(t, seed, index)
+    assert v == draw(t, seed, index) and v.index == index
+    assert np.abs(v.link_cm).max() <= t.link_m * 100
+    assert np.abs(np.array(v.mass_scale) - 1).max() <= t.mass_fraction
+    assert abs(v.friction) <= t.friction
+    assert np.abs(v.servo_offset_rad).max() <= t.servo_offset_rad
+    assert np.min(v.backlash_rad) >= 0 and np.max(v.backlash_rad) <= t.backlash_rad
+    assert 0 <= v.floor_slope_rad <= t.floor_slope_rad
+    g = np.array(v.gravity())
+    assert np.linalg.norm(g) == pytest.approx(9.81) and math.atan2(math.hypot(g[0], g[1]), -g[2]) == pytest.approx(v.floor_slope_rad, abs=1e-12)
+
+
+def test_the_mjcf_of_a_randomised_robot_is_built_as_drawn(robot, specs):
+    hw, phys = specs
+    v = draw(phys.tolerances, 7, 3)
+    assert not v.nominal and NOMINAL.nominal and v != draw(phys.tolerances, 7, 4)
+    m = mujoco.MjModel.from_xml_string(mjcf(hw, phys, robot.name, v))
+    nominal = mujoco.MjModel.from_xml_string(mjcf(hw, phys, robot.name))
+    for n in range(1, 7):
+        tibia = m.body(joint_name(n, "tibia")).id
+        assert np.linalg.norm(m.body_pos[tibia]) * 100 == pytest.approx(hw.leg(n).femur_cm + v.link_cm[n - 1][1])
+    assert m.body_mass[m.body("body").id] == pytest.approx(phys.body_mass_kg * v.mass_scale[0])
+    assert not np.allclose(m.opt.gravity, nominal.opt.gravity) and np.allclose(nominal.opt.gravity, (0, 0, -9.81))
+    pose = PhysicsRobot(robot, hw, phys, variation=v).stands((3, 3, 3, 3, 3, 3))
+    assert not pose.fell and pose.tilt_deg < 2  # a robot within tolerance still stands well inside its polygon
+
+
+def test_the_settle_ends_early_only_at_rest(robot, specs):
+    """Border states (margins 0..2 cm), judged after the early end and after the whole settle: same verdicts."""
+    hw, phys = specs
+    margins = margin_table(robot)
+    with np.errstate(invalid="ignore"):
+        border = np.flatnonzero((margins >= 0) & (margins <= 2))
+    codes = np.random.default_rng(5).choice(border, 24, replace=False)
+    early = PhysicsRobot(robot, hw, phys)
+    whole = PhysicsRobot(robot, hw, dataclasses.replace(phys, rest_rad_s=0.0))
+    for c in codes:
+        a, b = early.stands(decode(int(c))), whole.stands(decode(int(c)))
+        assert a.fell_by == b.fell_by and abs(a.tilt_deg - b.tilt_deg) < 0.5, (decode(int(c)), a, b)
+        assert a.time_s == pytest.approx(b.time_s)  # the clock counts the whole settle
