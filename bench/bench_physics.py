@@ -1,5 +1,6 @@
-"""Benchmark of the physics robot (issue 12: one iteration under 20 ms of CPU; ``fggrl physics compare`` over all
-46,656 states under 10 minutes on 2 cores; the robot study of 30 episodes under 5 minutes).
+"""Benchmark of the physics robot (issue 12: one iteration under 20 ms of CPU; issue 22: ``fggrl physics compare``
+at its default size, 46,656 states and 500 transitions, under 3 minutes wall on a quiet 2-core machine with
+--jobs 2; the robot study of 30 episodes under 5 minutes).
 
 Prints medians, in CPU time of this process (``time.process_time``) where one process does the work, and wall
 time for the commands that use two processes, each next to a fixed pure-Python baseline timed in this same
@@ -7,19 +8,32 @@ process, so that a loaded machine shows up as a slower baseline rather than as a
   - one physics iteration, all phases (swing, touchdown, lift, retraction, settle), on the tripod at v = 4 and
     on the five-legged cycle of Fig. 4 at v = 1 (leg 6 deficient), against one iteration of the model's robot;
   - the stand-and-settle probe of ``physics compare``, per state, and what it makes for all 46,656 states;
-  - with ``--compare``: the whole ``fggrl physics compare --jobs 2 --transitions 0`` in a fresh interpreter;
-  - with ``--study``: the whole ``fggrl robot-study --jobs 2`` (30 episodes) in a fresh interpreter.
+  - with ``--compare``: the whole default ``fggrl physics compare --jobs 2`` in a fresh interpreter: wall time,
+    CPU time of all its processes, and CPU per sample (states + transitions);
+  - with ``--study``: the whole ``fggrl robot-study --jobs 2`` (30 episodes) in a fresh interpreter;
+  - with ``--against REV``: each of those commands also with the fggrl of git revision REV (``git archive``),
+    in the same bench run, and the ratios (e.g. ``--against 5038695``, the revision before issue 22).
 
-Usage: ``python bench/bench_physics.py [--iterations 200] [--states 400] [--compare] [--study]``.
+Usage: ``python bench/bench_physics.py [--iterations 200] [--states 400] [--compare] [--study] [--against REV]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from revision import export  # noqa: E402
+
+
+SPEC_FILES = {"--robot": "ea308.toml", "--hardware": "ea308-hardware.toml", "--study": "robot-study.toml"}
 
 
 def baseline() -> float:
@@ -46,6 +60,7 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=400)
     ap.add_argument("--compare", action="store_true", help="also time the full physics compare (minutes)")
     ap.add_argument("--study", action="store_true", help="also time the 30-episode robot study (minutes)")
+    ap.add_argument("--against", metavar="REV", help="also run the commands with the fggrl of git revision REV")
     args = ap.parse_args()
 
     import numpy as np
@@ -96,21 +111,44 @@ def main() -> None:
           f"  = {ms(t1) / (1000 * b):.2f} baselines")
     print(f"model robot iteration (sim backend):    {1000 * ms(ts):6.2f} us CPU median; physics / model = "
           f"{ms(t4) / ms(ts):,.0f}x")
-    per_state = ms(tp)
-    print(f"stand-and-settle probe:                 {per_state:6.2f} ms CPU median per state ({len(tp)} states); "
-          f"46,656 states on 2 processes ~ {per_state * N_STATES / 2 / 1000:.0f} s (target < 600 s)")
+    per_state = 1000 * statistics.mean(tp)  # the settle ends at rest: falls and border states cost more, so the mean
+    print(f"stand-and-settle probe:                 {ms(tp):6.2f} ms CPU median, {per_state:.2f} ms mean per state "
+          f"({len(tp)} states); 46,656 states on 2 processes ~ {per_state * N_STATES / 2 / 1000:.0f} s")
 
-    def command(argv: list[str], what: str) -> None:
+    scratch = tempfile.TemporaryDirectory()
+    old = export(args.against, Path(scratch.name)) if args.against else None
+
+    def timed(argv: list[str], root: Path | None) -> tuple[float, float]:
+        """(wall s, CPU s of the command and every process it waited for) of ``fggrl ARGV``."""
+        env = dict(os.environ, PYTHONPATH=str(root)) if root else None
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "fggrl.cli", *argv], check=True, stdout=subprocess.DEVNULL)
+        subprocess.run([sys.executable, "-m", "fggrl.cli", *argv], check=True, stdout=subprocess.DEVNULL, env=env,
+                       cwd=root)
         wall = time.perf_counter() - t
-        print(f"{what}: {wall:.1f} s wall; baseline after it {1000 * baseline():.1f} ms")
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+    def command(argv: list[str], what: str, samples: int | None = None, specs: tuple[str, ...] = ()) -> None:
+        """``specs``: options naming the shipped specs the older revision must read from its own tree (an
+        editable install maps the shipped specs to this checkout's)."""
+        wall, cpu = timed(argv, None)
+        per = f", {1000 * cpu / samples:.2f} ms CPU per sample" if samples else ""
+        print(f"{what}: {wall:.1f} s wall, {cpu:.1f} s CPU{per}; baseline after it {1000 * baseline():.1f} ms")
+        if old is not None:
+            own = [x for option in specs for x in (option, str(old / "specs" / SPEC_FILES[option]))]
+            owall, ocpu = timed(argv + own, old)
+            per = f", {1000 * ocpu / samples:.2f} ms CPU per sample" if samples else ""
+            print(f"  the same at {args.against}: {owall:.1f} s wall, {ocpu:.1f} s CPU{per}; now / then: wall "
+                  f"{wall / owall:.2f}, CPU {cpu / ocpu:.2f}; baseline after it {1000 * baseline():.1f} ms")
 
     if args.compare:
-        command(["physics", "compare", "--jobs", "2", "--transitions", "0", "--json"],
-                "fggrl physics compare --jobs 2 (46,656 states)")
+        command(["physics", "compare", "--jobs", "2", "--json"],
+                "fggrl physics compare --jobs 2 (default: 46,656 states, 500 transitions)", N_STATES + 500,
+                ("--robot", "--hardware"))
     if args.study:
-        command(["robot-study", "--jobs", "2", "--json"], "fggrl robot-study --jobs 2 (30 episodes)")
+        command(["robot-study", "--jobs", "2", "--json"], "fggrl robot-study --jobs 2 (30 episodes)",
+                specs=("--study", "--hardware"))
 
 
 if __name__ == "__main__":

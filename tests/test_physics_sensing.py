@@ -93,8 +93,8 @@ def test_a_servo_turns_no_faster_than_its_no_load_speed_and_the_move_waits_for_i
     fx, fy, fz = physics.foot_positions_cm()[1]
     mx, my, _ = hw.leg(1).mount
     a = -0.9  # leg 1 is lifted: turn its foot about the hip by 0.9 rad (52 deg) at once
-    far = (mx + (fx - mx) * math.cos(a) - (fy - my) * math.sin(a), my + (fx - mx) * math.sin(a) + (fy - my) * math.cos(a),
-           fz)
+    far = (mx + (fx - mx) * math.cos(a) - (fy - my) * math.sin(a),
+           my + (fx - mx) * math.sin(a) + (fy - my) * math.cos(a), fz)
     goal = physics.angles(1, far)[0]
     t0 = physics.time_s
     physics.move({1: far}, 0.02)  # commanded in one servo frame
@@ -128,7 +128,8 @@ def test_a_randomised_robot_lies_within_the_spec_tolerances(specs, seed, index):
     assert np.min(v.backlash_rad) >= 0 and np.max(v.backlash_rad) <= t.backlash_rad
     assert 0 <= v.floor_slope_rad <= t.floor_slope_rad
     g = np.array(v.gravity())
-    assert np.linalg.norm(g) == pytest.approx(9.81) and math.atan2(math.hypot(g[0], g[1]), -g[2]) == pytest.approx(v.floor_slope_rad, abs=1e-12)
+    assert np.linalg.norm(g) == pytest.approx(9.81)
+    assert math.atan2(math.hypot(g[0], g[1]), -g[2]) == pytest.approx(v.floor_slope_rad, abs=1e-12)
 
 
 def test_the_mjcf_of_a_randomised_robot_is_built_as_drawn(robot, specs):

@@ -97,6 +97,7 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
     sensors = "\n".join([f'    <touch name="{switch_name(k)}" site="{switch_name(k)}"/>'
                          for k in range(1, len(phys.switches_m) + 1)]
                         + [f'    <touch name="foot{n}" site="foot{n}"/>' for n in range(1, 7)])
+    body_mass = phys.body_mass_kg * variation.mass_scale[0]
     gravity = "" if variation.floor_slope_rad == 0 else f' gravity="{_f(*variation.gravity())}"'
     source = phys.servo_source.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;").replace("--", "- -")
     return f"""<mujoco model="{name}">
@@ -111,7 +112,7 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
     <geom name="floor" type="plane" size="5 5 0.1" contype="{FLOOR}" conaffinity="{ROBOT}"/>
     <body name="body" pos="0 0 {hip_height_m(hw, phys):.9g}">
       <freejoint name="body"/>
-      <geom name="body" type="box" size="{_f(w / 2, length / 2, h / 2)}" mass="{phys.body_mass_kg * variation.mass_scale[0]:.9g}"/>{_switches(phys)}{legs}
+      <geom name="body" type="box" size="{_f(w / 2, length / 2, h / 2)}" mass="{body_mass:.9g}"/>{_switches(phys)}{legs}
     </body>
   </worldbody>
   <actuator>

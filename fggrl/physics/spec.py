@@ -68,8 +68,8 @@ PHYSICS_SCHEMA = {
 }
 
 # keys that must be strictly positive (a zero mass, time step or torque is no robot)
-_STRICTLY_POSITIVE = ("timestep_ms", "settle_ms", "rest_deg_s", "tilt_limit_deg", "body.mass_kg", "links.coxa_kg", "links.femur_kg",
-                      "links.tibia_kg", "servo.stall_torque_nm", "servo.no_load_speed_deg_s", "servo.saturation_deg",
+_STRICTLY_POSITIVE = ("timestep_ms", "settle_ms", "rest_deg_s", "tilt_limit_deg", "body.mass_kg", "links.coxa_kg",
+                      "links.femur_kg", "links.tibia_kg", "servo.stall_torque_nm", "servo.no_load_speed_deg_s", "servo.saturation_deg",
                       "foot.radius_cm", "switches.radius_cm", "switches.operating_force_n")
 
 

@@ -64,7 +64,8 @@ class Variation:
     def message(self) -> dict:
         """The drawn figures in the spec's units, for a report."""
         return {"robot": self.index, "link_cm": [list(x) for x in self.link_cm], "mass_scale": list(self.mass_scale),
-                "friction": self.friction, "servo_offset_deg": [[math.degrees(a) for a in x] for x in self.servo_offset_rad],
+                "friction": self.friction,
+                "servo_offset_deg": [[math.degrees(a) for a in x] for x in self.servo_offset_rad],
                 "backlash_deg": [[math.degrees(a) for a in x] for x in self.backlash_rad],
                 "floor_slope_deg": math.degrees(self.floor_slope_rad),
                 "floor_direction_deg": math.degrees(self.floor_direction_rad)}
