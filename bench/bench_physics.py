@@ -61,6 +61,7 @@ def main() -> None:
     ap.add_argument("--compare", action="store_true", help="also time the full physics compare (minutes)")
     ap.add_argument("--study", action="store_true", help="also time the 30-episode robot study (minutes)")
     ap.add_argument("--against", metavar="REV", help="also run the commands with the fggrl of git revision REV")
+    ap.add_argument("--keep", metavar="DIR", help="write each command's JSON (this revision's) into DIR")
     args = ap.parse_args()
 
     import numpy as np
@@ -121,10 +122,11 @@ def main() -> None:
     def timed(argv: list[str], root: Path | None) -> tuple[float, float]:
         """(wall s, CPU s of the command and every process it waited for) of ``fggrl ARGV``."""
         env = dict(os.environ, PYTHONPATH=str(root)) if root else None
+        keep = Path(args.keep) / f"{argv[0]}.json" if args.keep and root is None else None
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "fggrl.cli", *argv], check=True, stdout=subprocess.DEVNULL, env=env,
-                       cwd=root)
+        with open(keep, "w") if keep else open(os.devnull, "w") as out:
+            subprocess.run([sys.executable, "-m", "fggrl.cli", *argv], check=True, stdout=out, env=env, cwd=root)
         wall = time.perf_counter() - t
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)

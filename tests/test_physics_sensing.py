@@ -69,6 +69,12 @@ def test_a_body_on_the_floor_closes_its_switches_a_standing_one_does_not(physics
     assert pose.switches == (1, 2, 3, 4) and pose.fell_by is FallCriterion.SWITCH and pose.body_down
 
 
+def test_a_robot_with_every_leg_lifted_drops_onto_its_feet_and_has_fallen(physics):
+    pose = physics.stands((0, 0, 0, 0, 0, 0))  # it drops level: the settle must not take it for a body at rest
+    assert pose.fell_by is FallCriterion.LIFTED_FOOT and pose.feet_down == (1, 2, 3, 4, 5, 6)
+    assert pose.tilt_deg < 1 and pose.time_s == pytest.approx(0.5)
+
+
 @given(switch=st.booleans(), settled=st.booleans(), tilt=st.floats(0, 0.2), feet=st.sets(st.integers(1, 6)),
        supporting=st.sets(st.integers(1, 6)))
 def test_the_fall_rule_tries_switch_then_tilt_then_lifted_foot(switch, settled, tilt, feet, supporting):

@@ -15,8 +15,8 @@ moment of an iteration is a fall (``switch``); after the settle, a body tilted p
 (``tilt``) or resting on the foot of a leg that should be lifted (``lifted_foot``: a foot's touch
 sensor) has fallen too. Each fall records the criterion that decided it, the first of these that holds.
 The settle ends early once the body has come to rest (turning slower than ``physics.rest_deg_s``, and
-not speeding up by that much within a servo frame, at two frames in a row); the simulated clock still
-counts the whole settle.
+not speeding up by that much within a servo frame, its centre moving and speeding up no more than its
+ends would at that rate, at two frames in a row); the simulated clock still counts the whole settle.
 
 Each iteration the body's centre of mass may be moved by a seeded draw (the spec's indefiniteness);
 a randomised robot (fggrl.physics.variation) adds its servo offsets to every target and redraws each
@@ -203,14 +203,18 @@ class PhysicsRobot:
     def settle(self, seconds: float) -> bool:
         """Hold every target for ``seconds`` (checked once per servo frame), or until the body is at rest: at two
         frames in a row turning slower than physics.rest_deg_s and not speeding up by as much within a frame (a
-        rocking body at the end of its swing turns slowly but accelerates); the clock counts the whole settle.
+        rocking body at the end of its swing turns slowly but accelerates), and moving no faster than its ends
+        would if it turned so (a body dropping level does not turn); the clock counts the whole settle.
         False if a body switch closed."""
         n = max(1, round(seconds / self.phys.timestep_s))
         rest, still = self.phys.rest_rad_s, 0
+        reach = max(self.phys.body_size_m) / 2  # a point this far from the centre turns at rest * reach
+        d = self.data
         for k in range(0, n, self._frame):
             if not self._step(min(self._frame, n - k)):
                 return False
-            turning = max(np.abs(self.data.qvel[3:6]).max(), np.abs(self.data.qacc[3:6]).max() * SERVO_FRAME_S)
+            turning = max(np.abs(d.qvel[3:6]).max(), np.abs(d.qacc[3:6]).max() * SERVO_FRAME_S,
+                          (np.abs(d.qvel[:3]).max() + np.abs(d.qacc[:3]).max() * SERVO_FRAME_S) / reach)
             still = still + 1 if turning < rest else 0
             if still >= 2:
                 self.time_s += (n - k - min(self._frame, n - k)) * self.model.opt.timestep
