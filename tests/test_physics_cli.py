@@ -46,10 +46,12 @@ def test_a_spec_physics_cannot_use_is_one_line_naming_file_and_key(tmp_path, cap
     assert capsys.readouterr().err.strip() == err
 
 
-def test_robots_0_is_one_line_and_exit_2(capsys):
-    assert main(["physics", "compare", "--robots", "0", "--samples", "3"]) == 2
+@pytest.mark.parametrize("argv,named", [(["--robots", "0"], "--robots 0"),
+                                        (["--plot", "/no/such/folder/fall-rate.png"], "--plot")])
+def test_bad_compare_arguments_are_one_line_and_exit_2(capsys, argv, named):
+    assert main(["physics", "compare", "--samples", "3", "--transitions", "0", *argv]) == 2
     err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "--robots 0" in err
+    assert "\n" not in err and named in err
 
 
 def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_path, capsys):
@@ -168,3 +170,10 @@ def test_the_compare_report_names_the_margin_physics_falls_below(capsys):
     assert main(["physics", "compare", "--samples", "90", "--transitions", "0", "--jobs", "1"]) == 0
     text = capsys.readouterr().out
     assert re.search(r"physics stands every state from -?\d+(\.\d+)? cm up", text)
+
+
+def test_compare_plots_the_fall_rate_curve(tmp_path, capsys):
+    png = tmp_path / "fall-rate.png"
+    assert main(["physics", "compare", "--samples", "40", "--transitions", "0", "--jobs", "1", "--plot", str(png)]) == 0
+    assert f"figure: {png}" in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

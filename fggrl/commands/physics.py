@@ -101,6 +101,12 @@ def run_compare(args) -> int:
         raise UsageError(f"--transitions {args.transitions}: expected 0 or more")
     if args.robots is not None and args.robots < 1:
         raise UsageError(f"--robots {args.robots}: expected a positive number of robots")
+    if args.plot:
+        from pathlib import Path
+
+        folder = Path(args.plot).resolve().parent
+        if not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise UsageError(f"--plot {args.plot}: no writable folder {folder} to write the figure in")
     jobs = args.jobs or os.cpu_count() or 1
     robot = load_robot(args.robot)
     hw, phys = load_physics(args.hardware)
