@@ -104,11 +104,9 @@ def run_compare(args) -> int:
     if args.robots is not None and args.robots < 1:
         raise UsageError(f"--robots {args.robots}: expected a positive number of robots")
     if args.plot:
-        from pathlib import Path
+        from fggrl.specs.paths import output_file
 
-        folder = Path(args.plot).resolve().parent
-        if not folder.is_dir() or not os.access(folder, os.W_OK):
-            raise UsageError(f"--plot {args.plot}: no writable folder {folder} to write the figure in")
+        output_file(args.plot, "--plot")  # its folder made and checked before the work, as every output's
     jobs = args.jobs or os.cpu_count() or 1
     robot = load_robot(args.robot)
     hw, phys = load_physics(args.hardware)
