@@ -1,6 +1,9 @@
 """``python -m fggrl``: the same command line as ``fggrl``."""
 
-from fggrl.cli import console
+if __name__ == "__main__":  # not when a spawned worker imports this module as __mp_main__
+    from fggrl.signals import exit_at_once
 
-if __name__ == "__main__":
+    exit_at_once()  # first, before the heavier imports: a stop signal from here on gives its exit code
+    from fggrl.cli import console
+
     console()

@@ -1,19 +1,25 @@
 """The ``fggrl`` command line. Each module of fggrl.commands adds its subcommands; a user error
-prints one line and exits non-zero, never a traceback."""
+prints one line and exits non-zero, never a traceback.
+
+A stop signal (Ctrl-C, SIGTERM, SIGHUP) at any moment ends the program with 128 + its number and
+one line (fggrl.signals); this module imports little at its top, so that the program's handler is in
+place before the heavier imports.
+"""
 
 from __future__ import annotations
 
-import argparse
-import gc
-import importlib
-import pkgutil
 import sys
 
-from fggrl import __version__, commands
-from fggrl.errors import FggrlError, one_line
+from fggrl.signals import describe, exit_at_once, stop_on_signals
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser():
+    import argparse
+    import importlib
+    import pkgutil
+
+    from fggrl import __version__, commands
+
     parser = argparse.ArgumentParser(prog="fggrl", description="Free Gait Generation with Reinforcement Learning")
     parser.add_argument("--version", action="version", version=f"fggrl {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -25,28 +31,42 @@ def build_parser() -> argparse.ArgumentParser:
 
 def console() -> None:
     """The ``fggrl`` program: ``main``, then the process ends."""
+    import gc
+
+    exit_at_once()  # (again, for the ``fggrl`` script, which imports this module first)
     code = main()
     gc.freeze()  # spare the collector's last passes over the objects that are about to go (about 0.1 s)
     sys.exit(code)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Parse ``argv`` and run the command; Ctrl-C, SIGTERM and SIGHUP stop it (fggrl.signals) with one line."""
+    command = "fggrl"
+    with stop_on_signals():
+        try:
+            args = build_parser().parse_args(argv)
+            command = f"fggrl {args.command}"
+            return _run(args, command)
+        except KeyboardInterrupt as exc:  # a stop signal: the command's clean-up has run on the way here
+            what, code = describe(exc)
+            print(f"{command}: stopped by {what}", file=sys.stderr)
+            return code
+
+
+def _run(args, command: str) -> int:
+    from fggrl.errors import FggrlError, one_line
+
     try:
         return int(args.func(args) or 0)
     except FggrlError as exc:
-        print(f"fggrl {args.command}: {one_line(exc)}", file=sys.stderr)
+        print(f"{command}: {one_line(exc)}", file=sys.stderr)
         return exc.exit_code
     except BrokenPipeError:  # the reader of our output went away (``fggrl ... | head``)
         return 0
     except OSError as exc:  # a file, folder or port the command could not use: a user's problem, not a bug
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"fggrl {args.command}: {one_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
+        print(f"{command}: {one_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"fggrl {args.command}: interrupted", file=sys.stderr)
-        return 130
 
 
 if __name__ == "__main__":

@@ -11,11 +11,20 @@ supervisor's halt, the robot's safe stop, the end of the log. Two things make th
 
 A command stopped this way exits with 128 + the signal's number, as a shell reports it (130 for
 Ctrl-C, 143 for SIGTERM, 129 for SIGHUP).
+
+The program installs ``exit_at_once`` as its first line (``fggrl/__main__.py``, ``fggrl.cli.console``):
+before the command line is read and after the command has returned, nothing is under way, so a stop
+signal ends the program at once with its code and one line. A signal the program was started with
+ignored (``nohup`` ignores SIGHUP, a shell's background job SIGINT) stays ignored. Before the
+program's first line the interpreter is starting: a signal there is Python's (SIGTERM and SIGHUP end
+the process, which a shell reports as 143 and 129).
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -53,6 +62,8 @@ class StopSignals:
         self._holds = 0
 
     def _handler(self, signum, frame):
+        global _arrived
+        _arrived = signum
         for s in STOP_SIGNALS:
             signal.signal(s, signal.SIG_IGN)  # the clean-up runs once, uninterrupted
         if self._holds:
@@ -81,7 +92,38 @@ class StopSignals:
 
 
 _active: StopSignals | None = None
+_arrived: int | None = None  # the stop signal a handler of this module took, if one did
 _MAIN = threading.main_thread().ident
+
+
+def _ignored(signum: int) -> bool:
+    """Whether the program was started with ``signum`` ignored (``nohup``, a background job): it stays so."""
+    return signal.getsignal(signum) == signal.SIG_IGN
+
+
+def _exit_now(signum, frame) -> None:
+    if _arrived is not None:  # a command is already stopping (or has stopped) on an earlier signal
+        return
+    name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+    try:
+        sys.stdout.flush()  # what the command printed before the signal
+    except Exception:  # noqa: BLE001 - a closed or broken stdout: the code and the line still go out
+        pass
+    os.write(2, f"fggrl: stopped by {name}\n".encode())
+    os._exit(128 + signum)
+
+
+def exit_at_once() -> None:
+    """The program's first line: a stop signal while no command runs ends it at once, with its code.
+
+    Only for the program (not for a library that imports fggrl); ``stop_on_signals`` takes over while
+    a command runs and hands back to it after.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for s in STOP_SIGNALS:
+        if not _ignored(s):
+            signal.signal(s, _exit_now)
 
 
 @contextmanager
@@ -90,12 +132,14 @@ def stop_on_signals():
 
     Outside the main thread (where Python cannot handle signals) nothing is installed.
     """
-    global _active
+    global _active, _arrived
     stops = StopSignals()
     if threading.current_thread() is not threading.main_thread():
         yield stops
         return
-    previous = {s: signal.signal(s, stops._handler) for s in STOP_SIGNALS}
+    if _active is None:
+        _arrived = None
+    previous = {s: signal.signal(s, stops._handler) for s in STOP_SIGNALS if not _ignored(s)}
     outer, _active = _active, stops
     try:
         yield stops

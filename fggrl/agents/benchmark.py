@@ -141,8 +141,7 @@ class Benchmark:
 def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: int | None = None,
                   learning=None) -> Benchmark:
     import time
-    from concurrent.futures import ProcessPoolExecutor
-
+    from fggrl.batch.runner import worker_pool
     from fggrl.episode import Setup
 
     for a in agents:
@@ -161,7 +160,7 @@ def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: in
     jobs_args = [(a, t, steps, tail, i, seed_seqs[i], learning) for t in task_list for a in agents
                  for i in range(seeds)]
     if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with worker_pool(jobs) as pool:
             done = list(pool.map(_job, jobs_args))
     else:
         done = [_job(j) for j in jobs_args]

@@ -64,9 +64,7 @@ def _episodes(job) -> list:
 
 def fggrl_learns(base, configs, episodes: int, seed: int, jobs: int) -> dict:
     """For each (leg, held): epoch E's successes over ``episodes`` episodes and the cycles learned."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
+    from fggrl.batch.runner import worker_pool
     from fggrl.batch.stats import wilson
     from fggrl.rng import episode_seeds
 
@@ -77,7 +75,7 @@ def fggrl_learns(base, configs, episodes: int, seed: int, jobs: int) -> dict:
     work = [(base, leg, held, s, tuple(seeds[s:s + size])) for leg, held in configs
             for s in range(0, episodes, size)]
     if jobs > 1:
-        with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("fork")) as pool:
+        with worker_pool(jobs, method="fork") as pool:
             done = list(pool.map(_episodes, work))
     else:
         done = [_episodes(w) for w in work]

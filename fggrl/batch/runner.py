@@ -7,6 +7,10 @@ chunks; a worker builds the tables of a setup once and keeps them for the chunks
 An episode runs on the compiled kernel (fggrl.kernel) when the machines are the ones it implements
 (the shipped ones, or ``machines=None``); other machines run on the event-driven runtime, without a
 log: the same summaries, one to two orders of magnitude slower.
+
+Every pool of local processes in fggrl is a ``worker_pool``: its workers leave stop signals to the
+command (fggrl.signals), and when the command stops (a signal, an error) they are ended with it, never
+left behind.
 """
 
 from __future__ import annotations
@@ -17,10 +21,12 @@ import itertools
 import math
 import os
 import pickle
+import signal
 import sys
 import threading
 import time
 from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
@@ -32,6 +38,64 @@ from fggrl.rng import episode_seed
 EXECUTORS = ("local", "dask")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
 IN_FLIGHT = 4  # chunks submitted ahead per worker
+END_WAIT = 2.0  # seconds a stopped pool's worker has to end on SIGTERM before it is killed
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies (Linux)
+
+
+def _start_worker(parent: int, initializer, initargs) -> None:
+    """In each pool worker, first: Ctrl-C (which a terminal sends to every process of the command) and
+    the command's own handlers are the command's, not the worker's; SIGTERM ends the worker at once; on
+    Linux the worker also ends if the command dies without stopping it (kill -9)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        except (OSError, AttributeError):  # no prctl in this libc: the pool still stops its workers itself
+            pass
+        if os.getppid() != parent:  # the command died before prctl took effect
+            os._exit(128 + signal.SIGTERM)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def stop_workers(pool) -> None:
+    """End ``pool``'s workers now (SIGTERM, then SIGKILL after END_WAIT), dropping the work not yet done."""
+    processes = list((pool._processes or {}).values())  # the pool's own table; gone after shutdown
+    pending = pool._pending_work_items  # Python 3.11's pool sets an error on each when its workers end, and
+    for key in [k for k, item in pending.items() if item.future.cancelled()]:  # a cancelled one (pool.map
+        pending.pop(key, None)  # cancels what it has not read) makes it print InvalidStateError
+    for p in processes:
+        if p.exitcode is None:
+            p.terminate()
+    deadline = time.monotonic() + END_WAIT
+    for p in processes:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.exitcode is None:
+            p.kill()
+            p.join()
+    pool.shutdown(wait=True)  # the pool marks the work not done as broken (cancelling it here races with that)
+
+
+@contextmanager
+def worker_pool(jobs: int, initializer=None, initargs: tuple = (), method: str | None = None):
+    """A ProcessPoolExecutor of ``jobs`` workers (``method``: fork, spawn or the platform's default) that
+    never outlives the block: leaving it on a stop signal or an error ends every worker at once."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context(method)
+    pool = ProcessPoolExecutor(jobs, mp_context=context, initializer=_start_worker,
+                               initargs=(os.getpid(), initializer, initargs))
+    try:
+        yield pool
+    except BaseException:
+        stop_workers(pool)
+        raise
+    pool.shutdown(wait=True)
 
 
 @dataclass(frozen=True)
@@ -171,8 +235,7 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
         for t in tasks:
             done(t, run_chunk(keys[t.point], payloads[t.point], t.start, t.seeds))
         return
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     # fork is fastest (the workers inherit the imports); never fork a process that runs threads
     method = "fork" if hasattr(os, "fork") and threading.active_count() == 1 else "spawn"
@@ -183,7 +246,7 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
         if method == "fork":  # and the first setups' episode functions, tables built, ready to run
             for key, p in list(zip(keys, payloads))[:KEPT_SETUPS]:
                 _prepared(key, p)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context(method)) as pool:
+    with worker_pool(jobs, method=method) as pool:
         running: dict = {}
         for t in itertools.chain(tasks, [None]):  # a few chunks in flight: memory flat in the episodes
             if t is not None:

@@ -19,12 +19,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fggrl.backends.base import Iteration
+from fggrl.batch.runner import worker_pool
 from fggrl.hardware.spec import Hardware
 from fggrl.model.geometry import Robot, is_stable, margin_table
 from fggrl.model.state import DIGITS, N_STATES, RETURN, decode, encode, fmt
@@ -114,7 +114,7 @@ def _map(fn, tasks, robot, hw, phys, jobs: int) -> list:
     if jobs <= 1:
         _init(robot, hw, phys)
         return [x for t in tasks for x in fn(t)]
-    with ProcessPoolExecutor(jobs, initializer=_init, initargs=(robot, hw, phys)) as pool:
+    with worker_pool(jobs, _init, (robot, hw, phys)) as pool:
         return [x for part in pool.map(fn, tasks) for x in part]
 
 

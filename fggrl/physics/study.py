@@ -20,11 +20,11 @@ from __future__ import annotations
 
 import dataclasses
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from fggrl.backends.base import Iteration, Outcome, RobotBackend
+from fggrl.batch.runner import worker_pool
 from fggrl.episode import Setup, StepRecord
 from fggrl.errors import SpecError
 from fggrl.specs.paths import spec_path
@@ -270,7 +270,7 @@ def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: i
         finally:
             _WORKER["live"] = None
     else:
-        with ProcessPoolExecutor(jobs, initializer=_init, initargs=init) as pool:
+        with worker_pool(jobs, _init, init) as pool:
             eps = list(pool.map(_episode, tasks))
     r = _WORKER["setups"][spec.deficient_legs[0]].robot
     study = Study(spec, backend, seed, eps, time.perf_counter() - t0, jobs)
