@@ -14,13 +14,13 @@ from fggrl.signals import describe, exit_at_once, stop_on_signals
 
 
 def build_parser():
-    import argparse
     import importlib
     import pkgutil
 
     from fggrl import __version__, commands
+    from fggrl.arguments import Parser
 
-    parser = argparse.ArgumentParser(prog="fggrl", description="Free Gait Generation with Reinforcement Learning")
+    parser = Parser(prog="fggrl", description="Free Gait Generation with Reinforcement Learning")
     parser.add_argument("--version", action="version", version=f"fggrl {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -44,7 +44,10 @@ def main(argv: list[str] | None = None) -> int:
     command = "fggrl"
     with stop_on_signals():
         try:
-            args = build_parser().parse_args(argv)
+            try:
+                args = build_parser().parse_args(argv)
+            except SystemExit as exc:  # --help, --version, or a bad argument (said in one line)
+                return exc.code if isinstance(exc.code, int) else 0
             command = f"fggrl {args.command}"
             return _run(args, command)
         except KeyboardInterrupt as exc:  # a stop signal: the command's clean-up has run on the way here

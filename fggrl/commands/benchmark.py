@@ -2,29 +2,35 @@
 
 from __future__ import annotations
 
+from fggrl import arguments as A
+
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("benchmark", help="agents against the exact optimum; fault tolerance of every leg")
     bsub = p.add_subparsers(dest="what", metavar="WHAT")
     bsub.required = True
     a = bsub.add_parser("agents", help="FGGRL, Q-learning, SARSA (and masked PPO) over seeds, regret to the optimum")
-    a.add_argument("--agents", default="fggrl,q-learning,sarsa",
+    a.add_argument("--agents", type=A.names, default="fggrl,q-learning,sarsa",
                    help="comma-separated: fggrl, q-learning, sarsa, ppo (ppo needs pip install 'fggrl[agents]')")
-    a.add_argument("--seeds", type=int, default=10, help="runs per agent and task (default 10)")
-    a.add_argument("--steps", type=int, default=20000, help="robot steps per run (default 20000)")
-    a.add_argument("--tail", type=int, default=None, help="steps judged at the end of a run (default steps/10, <= 100)")
-    a.add_argument("--seed", type=int, default=0)
-    a.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default: every CPU)")
+    a.add_argument("--seeds", type=A.bounded(1, A.MAX_SEEDS), default=10,
+                   help=f"runs per agent and task (default 10, at most {A.MAX_SEEDS:,})")
+    a.add_argument("--steps", type=A.bounded(20, A.MAX_STEPS), default=20000,
+                   help=f"robot steps per run (default 20000, at least 20, at most {A.MAX_STEPS:,})")
+    a.add_argument("--tail", type=A.steps, default=None,
+                   help="steps judged at the end of a run, at most --steps (default steps/10, 10..100)")
+    a.add_argument("--seed", type=A.seed, default=0)
+    a.add_argument("--jobs", "-j", type=A.jobs, default=None, help="worker processes (default and most: every CPU)")
     a.add_argument("--learning", help="learning spec for FGGRL and the environments (default: specs/learning.toml)")
     a.add_argument("--plot", metavar="PATH", help="write the margin curves against the optimum (PNG)")
     a.add_argument("--json", action="store_true")
     a.set_defaults(func=run_agents)
     f = bsub.add_parser("faults", help="each leg lifted or locked: stable five-legged cycles, FGGRL, classic gaits")
-    f.add_argument("--episodes", type=int, default=1000, help="FGGRL episodes of Table 1 per lifted leg (default 1000)")
-    f.add_argument("--locked-episodes", type=int, default=None,
+    f.add_argument("--episodes", type=A.episodes, default=1000,
+                   help=f"FGGRL episodes of Table 1 per lifted leg (default 1000, at most {A.MAX_EPISODES:,})")
+    f.add_argument("--locked-episodes", type=A.episodes, default=None,
                    help="FGGRL episodes per locked leg and position (default: --episodes)")
-    f.add_argument("--seed", type=int, default=0)
-    f.add_argument("--jobs", "-j", type=int, default=None)
+    f.add_argument("--seed", type=A.seed, default=0)
+    f.add_argument("--jobs", "-j", type=A.jobs, default=None, help="worker processes (default and most: every CPU)")
     f.add_argument("--experiment", help="experiment spec (default: specs/experiments/paper-table1.toml)")
     f.add_argument("--robot", help="robot spec (default: the experiment's)")
     f.add_argument("--learning", help="learning spec (default: the experiment's), e.g. a profile of readings")
@@ -45,8 +51,11 @@ def run_agents(args) -> int:
 
     from fggrl.agents.benchmark import format_report, plot, run_benchmark
 
-    agents = tuple(a.strip() for a in args.agents.split(",") if a.strip())
-    b = run_benchmark(agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, args.learning)
+    from fggrl.errors import UsageError
+
+    if args.tail is not None and args.tail > args.steps:
+        raise UsageError(f"--tail {args.tail}: a run of --steps {args.steps} has only {args.steps} steps to judge")
+    b = run_benchmark(args.agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, args.learning)
     if args.plot:
         plot(b, args.plot)
     print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))

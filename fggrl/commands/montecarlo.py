@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+from fggrl import arguments as A
 from fggrl.commands import DEFAULT_SEED
 
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("montecarlo", help="run N episodes (Table 1 by default) and compare success with section 6")
-    p.add_argument("--episodes", type=int, default=1000, help="number of episodes (default 1000, as the paper)")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED,
+    p.add_argument("--episodes", type=A.episodes, default=1000,
+                   help=f"number of episodes (default 1000, as the paper; at most {A.MAX_EPISODES:,})")
+    p.add_argument("--seed", type=A.seed, default=DEFAULT_SEED,
                    help=f"run seed; episode i uses SeedSequence(seed).spawn(N)[i] (default: {DEFAULT_SEED})")
-    p.add_argument("--jobs", "-j", type=int, default=None,
+    p.add_argument("--jobs", "-j", type=A.jobs, default=None,
                    help="worker processes (default and most: the CPUs this process may use)")
     p.add_argument("--experiment", help="experiment spec (default: specs/experiments/paper-table1.toml)")
     p.add_argument("--robot", help="robot spec (default: the experiment's)")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import os
+from fggrl import arguments as A
 
 
 def add_parsers(sub) -> None:
@@ -10,16 +10,16 @@ def add_parsers(sub) -> None:
     psub = p.add_subparsers(dest="physics_command", metavar="SUBCOMMAND")
     psub.required = True
     c = psub.add_parser("compare", help="stand every state (or a sample) in physics and group the falls by margin")
-    c.add_argument("--samples", type=int, help="a seeded sample of about N states, evenly over the margin values "
+    c.add_argument("--samples", type=A.bounded(1, A.MAX_SAMPLES), help="a seeded sample of about N states, evenly over the margin values "
                                                "(default: all 46,656)")
-    c.add_argument("--seed", type=int, default=1, help="seed of the samples (default 1)")
+    c.add_argument("--seed", type=A.seed, default=1, help="seed of the samples (default 1)")
     c.add_argument("--speed", type=int, choices=(1, 2, 3, 4), default=1,
                    help="speed of the sampled transitions P -> Q (default 1)")
-    c.add_argument("--transitions", type=int, default=500,
+    c.add_argument("--transitions", type=A.bounded(0, A.MAX_SAMPLES), default=500,
                    help="number of sampled transitions P -> Q played in their phases (default 500; 0: none)")
-    c.add_argument("--deficient", type=int, action="append", default=[], metavar="LEG",
+    c.add_argument("--deficient", type=A.leg, action="append", default=[], metavar="LEG",
                    help="a leg that never supports (held lifted; repeatable)")
-    c.add_argument("--jobs", "-j", type=int, default=None, help="processes (default: every CPU)")
+    c.add_argument("--jobs", "-j", type=A.jobs, default=None, help="processes (default and most: every CPU)")
     c.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
     c.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
     c.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
@@ -48,19 +48,12 @@ def run_compare(args) -> int:
     import json
     import time
 
-    from fggrl.errors import UsageError
+    from fggrl.commands.montecarlo import job_count
     from fggrl.physics.compare import compare_states, compare_transitions
     from fggrl.physics.spec import load_physics
     from fggrl.specs.robot import load_robot
 
-    for leg in args.deficient:
-        if not 1 <= leg <= 6:
-            raise UsageError(f"--deficient {leg}: legs are numbered 1..6")
-    if args.samples is not None and args.samples < 1:
-        raise UsageError(f"--samples {args.samples}: expected a positive number")
-    if args.transitions < 0:
-        raise UsageError(f"--transitions {args.transitions}: expected 0 or more")
-    jobs = args.jobs or os.cpu_count() or 1
+    jobs = job_count(args.jobs, "local")
     robot = load_robot(args.robot)
     hw, phys = load_physics(args.hardware)
     t0 = time.perf_counter()

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import os
-
+from fggrl import arguments as A
 from fggrl.view import LIVE_ADDRESS
 
 
@@ -12,17 +11,18 @@ def add_parsers(sub) -> None:
                                            "late / not learned, beside the paper's 9/10/5/6")
     p.add_argument("--backend", choices=("mujoco", "sim"), default="mujoco",
                    help="the robot: MuJoCo physics, or the model's geometry (default: mujoco)")
-    p.add_argument("--episodes", type=int, help="number of episodes (default: the study spec's, 30)")
-    p.add_argument("--seed", type=int, default=1, help="run seed; episode i uses SeedSequence(seed).spawn(N)[i]")
+    p.add_argument("--episodes", type=A.episodes,
+                   help=f"number of episodes (default: the study spec's, 30; at most {A.MAX_EPISODES:,})")
+    p.add_argument("--seed", type=A.seed, default=1, help="run seed; episode i uses SeedSequence(seed).spawn(N)[i]")
     p.add_argument("--study", help="study spec (default: specs/robot-study.toml)")
     p.add_argument("--learning", help="learning spec (default: the experiment's)")
     p.add_argument("--robot", help="robot spec (default: the experiment's)")
     p.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a spec value by dotted key, e.g. learning.readings.five_legged_reward=blended")
-    p.add_argument("--jobs", "-j", type=int, default=None, help="processes (default: every CPU)")
+    p.add_argument("--jobs", "-j", type=A.jobs, default=None, help="processes (default and most: every CPU)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
-    p.add_argument("--live", nargs="?", const=LIVE_ADDRESS, metavar="HOST:PORT",
+    p.add_argument("--live", nargs="?", type=A.address, const=LIVE_ADDRESS, metavar="HOST:PORT",
                    help="serve each episode's topics and 3D scene to Foxglove over WebSocket as it runs "
                         f"(default {LIVE_ADDRESS}); the episodes then run one at a time, in this process "
                         "(docs/viewing.md)")
@@ -43,15 +43,13 @@ def run(args) -> int:
     from fggrl.model.state import fmt
     from fggrl.physics.study import CATEGORIES, run_study
 
-    if args.episodes is not None and args.episodes < 1:
-        raise UsageError(f"--episodes {args.episodes}: expected a positive number")
     from fggrl.batch.overrides import UnknownKey
-    from fggrl.commands.montecarlo import parse_sets
+    from fggrl.commands.montecarlo import job_count, parse_sets
     from fggrl.view.live import open_live
 
     overrides = parse_sets(args.set)
     live = open_live(args.live, name="fggrl robot-study")  # a port in use: the study does not start
-    jobs = 1 if live is not None else args.jobs or os.cpu_count() or 1  # one robot drawn at a time
+    jobs = 1 if live is not None else job_count(args.jobs, "local")  # one robot drawn at a time
     try:
         study = run_study(args.study, backend=args.backend, seed=args.seed, episodes=args.episodes, jobs=jobs,
                           robot=args.robot, learning=args.learning, hardware=args.hardware,

@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from fggrl import arguments as A
 from fggrl.errors import FggrlError, UsageError
 from fggrl.commands import DEFAULT_SEED
 from fggrl.signals import describe, stop_on_signals
@@ -27,8 +28,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--robot", help="robot spec (default: the one the experiment names)")
     p.add_argument("--learning", help="learning spec (default: the one the experiment names)")
     p.add_argument("--machines", metavar="DIR", help="folder with leg.toml and supervisor.toml (default: machines/)")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"random seed (default: {DEFAULT_SEED})")
-    p.add_argument("--steps", type=_positive, help="stop after this many steps (default: the experiment's)")
+    p.add_argument("--seed", type=A.seed, default=DEFAULT_SEED, help=f"random seed (default: {DEFAULT_SEED})")
+    p.add_argument("--steps", type=A.steps,
+                   help=f"stop after this many steps (default: the experiment's; at most {A.MAX_STEPS:,})")
     p.add_argument("--out", help="log file (default: a new timestamped file under logs/)")
     p.add_argument("--no-plot", action="store_true", help="do not write the Fig. 4-style PNG beside the log")
     p.add_argument("--progress", action="store_true", help="show progress on stderr even when it is not a terminal")
@@ -38,22 +40,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--dry-run", action="store_true", help="serial backend: print the commands, touch no port")
     p.add_argument("--hardware", help="hardware spec: the serial and mujoco robots, and the 3D scene's kinematics "
                                       "(default: specs/ea308-hardware.toml)")
-    p.add_argument("--live", nargs="?", const=LIVE_ADDRESS, metavar="HOST:PORT",
+    p.add_argument("--live", nargs="?", type=A.address, const=LIVE_ADDRESS, metavar="HOST:PORT",
                    help="serve the log's topics to Foxglove over WebSocket while the run goes on "
                         f"(default {LIVE_ADDRESS}; see docs/viewing.md)")
     p.set_defaults(func=run)
-
-
-def _positive(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        import argparse
-
-        raise argparse.ArgumentTypeError(f"expected a positive number of steps, got {text!r}")
-    return n
 
 
 def _default_out(name: str, seed: int) -> Path:

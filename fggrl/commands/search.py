@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
+from fggrl import arguments as A
+
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("search", help="search the combinations of readings for the one closest to section 6")
     p.add_argument("search", metavar="SEARCH_SPEC", help="search file, e.g. specs/searches/section6.toml")
-    p.add_argument("--trials", type=int, default=200,
+    p.add_argument("--trials", type=A.bounded(1, A.MAX_TRIALS), default=200,
                    help="trials the study should hold when done (default 200); a resumed study runs the rest")
-    p.add_argument("--episodes", type=int, default=None,
+    p.add_argument("--episodes", type=A.episodes, default=None,
                    help="screening episodes of a complete trial (default: the search file's last rung; "
                         "the other rungs scale with it)")
     p.add_argument("--storage", metavar="URL", default=None,
                    help="optuna storage (default sqlite:///logs/searches/NAME/study.db); trials.csv goes beside it")
-    p.add_argument("--jobs", "-j", type=int, default=None,
+    p.add_argument("--jobs", "-j", type=A.jobs, default=None,
                    help="processes sharing the study (default and most: the CPUs this process may use)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
     p.set_defaults(func=run)

@@ -2,19 +2,20 @@
 
 from __future__ import annotations
 
+from fggrl import arguments as A
+
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("state", help="explain one state: margin, rule of neighbourhood, -1/-2 at each speed")
     p.add_argument("state", help="six leg-states, e.g. 3-0-3-0-3-3 or '[3 0 3 0 3 3]'")
     p.add_argument("--speed", help="only this speed (1-4)")
-    p.add_argument("--deficient", type=int, action="append", default=[], metavar="LEG",
+    p.add_argument("--deficient", type=A.leg, action="append", default=[], metavar="LEG",
                    help="a leg that never supports (repeatable)")
     p.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from fggrl.errors import UsageError
     from fggrl.model.state import SPEEDS, check_speed, encode, fmt, parse
     from fggrl.model.stepping import successors
     from fggrl.model.tables import build_tables
@@ -22,9 +23,6 @@ def run(args) -> int:
 
     legs = parse(args.state)
     speeds = (check_speed(args.speed),) if args.speed is not None else SPEEDS
-    for leg in args.deficient:
-        if not 1 <= leg <= 6:
-            raise UsageError(f"--deficient {leg}: legs are numbered 1..6")
     tables = build_tables(load_robot(args.robot))
     code = encode(legs)
     margin = tables.margins_with_deficient(args.deficient)[1][code]

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from fggrl import arguments as A
+
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("sweep", help="run a grid of spec values, N episodes per point; table, CSV and plot")
     p.add_argument("sweep", metavar="SWEEP.toml", help="sweep file, e.g. specs/sweeps/paper-readings.toml")
-    p.add_argument("--episodes", type=int, help="episodes per point (default: the sweep file's)")
-    p.add_argument("--seed", type=int, help="run seed (default: the sweep file's)")
-    p.add_argument("--jobs", "-j", type=int, default=None, help="worker processes (default and most: the CPUs this process may use)")
+    p.add_argument("--episodes", type=A.episodes,
+                   help=f"episodes per point (default: the sweep file's; at most {A.MAX_EPISODES:,})")
+    p.add_argument("--seed", type=A.seed, help="run seed (default: the sweep file's)")
+    p.add_argument("--jobs", "-j", type=A.jobs, default=None, help="worker processes (default and most: the CPUs this process may use)")
     p.add_argument("--out", metavar="DIR", help="where sweep.csv and sweep.png go (default: logs/sweeps/NAME)")
     p.add_argument("--machines", metavar="DIR",
                    help="folder with leg.toml and supervisor.toml (default: machines/); others than the shipped "

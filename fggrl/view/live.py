@@ -32,17 +32,16 @@ class LiveError(FggrlError):
 
 
 def parse_address(text: str) -> tuple[str, int]:
-    """``HOST:PORT`` (or ``:PORT``, or ``PORT``) -> (host, port); a UsageError on anything else."""
-    host, sep, port = text.rpartition(":")
-    if not sep:
-        host, port = "", text
+    """``HOST:PORT`` (or ``[IPV6]:PORT``, ``:PORT``, ``PORT``) -> (host, port); a UsageError on anything else
+    (fggrl.arguments: the same rules as every command's ``--live``)."""
+    import argparse
+
+    from fggrl.arguments import split_address
+
     try:
-        n = int(port)
-    except ValueError:
-        n = -1
-    if not 0 <= n <= 65535:
-        raise UsageError(f"--live {text}: expected HOST:PORT with a port 0..65535 (e.g. {LIVE_ADDRESS})")
-    return host.strip("[]") or "127.0.0.1", n
+        return split_address(text)
+    except argparse.ArgumentTypeError as exc:
+        raise UsageError(f"--live {text}: {exc} (e.g. {LIVE_ADDRESS})") from None
 
 
 def open_live(address: str | None, name: str = "fggrl") -> LiveView | None:
@@ -90,7 +89,9 @@ class LiveView:
 
     @property
     def url(self) -> str:
-        return f"ws://{self.host}:{self.port}"
+        from fggrl.arguments import url_host
+
+        return f"ws://{url_host(self.host)}:{self.port}"
 
     def _channel(self, topic: str):
         channel = self._channels.get(topic)

@@ -1,0 +1,103 @@
+"""The argparse types every command shares: whole numbers within bounds, seeds, worker counts, TCP ports,
+HOST:PORT addresses and comma-separated names.
+
+A value outside them is refused while the command line is read, before any work, in one line that
+names the option (``fggrl montecarlo: argument --episodes: ...``) with exit code 2. Numbers are
+written in decimal digits only: Python's ``int`` would also take ``+47007``, `` 7 `` and ``47_009``.
+
+The largest sizes a command accepts (each option's ``--help`` says it; docs/reproduction.md uses far
+smaller ones) keep a mistyped size from running for days or exhausting memory before it says anything:
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+
+MAX_SEED = 2**63 - 1  # a run seed: SeedSequence takes any non-negative integer; logs and CSVs hold an int64
+MAX_EPISODES = 10_000_000  # episodes of a study (montecarlo, sweep, robot-study, benchmark, search)
+MAX_STEPS = 1_000_000  # robot steps of one run (run, benchmark agents); a logged run keeps every step
+MAX_SEEDS = 10_000  # runs per agent and task (benchmark agents)
+MAX_SAMPLES = 10_000_000  # sampled states or transitions (physics compare)
+MAX_TRIALS = 100_000  # trials of a search study
+MAX_JOBS = 4096  # worker processes asked for; a local pool is then capped at the CPUs (fggrl.batch.runner)
+MAX_PORT = 65535
+
+_DIGITS = re.compile(r"-?[0-9]+")
+
+
+def whole_number(text: str, low: int, high: int) -> int:
+    """``text`` as an integer in ``low .. high``, written in decimal digits; ArgumentTypeError otherwise."""
+    n = int(text) if _DIGITS.fullmatch(text) and len(text) <= 40 else None
+    if n is None or not low <= n <= high:
+        shown = text if len(text) <= 40 else f"{text[:40]}... ({len(text)} characters)"
+        raise argparse.ArgumentTypeError(f"expected a whole number from {low:,} to {high:,}, got {shown!r}")
+    return n
+
+
+def bounded(low: int, high: int, name: str = "number"):
+    """The argparse type of a whole number in ``low .. high`` (``name`` is what --help calls its kind)."""
+    def parse(text: str) -> int:
+        return whole_number(text, low, high)
+
+    parse.__name__ = name  # argparse names the type by it in its messages
+    return parse
+
+
+seed = bounded(0, MAX_SEED, "seed")
+episodes = bounded(1, MAX_EPISODES, "episodes")
+steps = bounded(1, MAX_STEPS, "steps")
+jobs = bounded(1, MAX_JOBS, "jobs")
+port = bounded(0, MAX_PORT, "port")
+leg = bounded(1, 6, "leg")  # legs are numbered 1..6 (section 2)
+
+
+def split_address(text: str, default_host: str = "127.0.0.1") -> tuple[str, int]:
+    """``HOST:PORT``, ``[IPV6]:PORT``, ``:PORT`` or ``PORT`` -> (host, port); ArgumentTypeError otherwise."""
+    if text.startswith("["):
+        host, close, rest = text[1:].partition("]")
+        if not close or not rest.startswith(":") or not host:
+            raise argparse.ArgumentTypeError(f"expected [IPV6]:PORT, got {text!r}")
+        number = rest[1:]
+    else:
+        host, _, number = text.rpartition(":")
+        if ":" in host:
+            raise argparse.ArgumentTypeError(f"an IPv6 host goes in brackets, e.g. [::1]:8765, got {text!r}")
+    try:
+        return host or default_host, whole_number(number, 0, MAX_PORT)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT with a port 0..{MAX_PORT}, got {text!r}") from None
+
+
+def address(text: str) -> str:
+    """The argparse type of ``HOST:PORT``: checked here, given back as written (a ``const`` is a string too)."""
+    split_address(text)
+    return text
+
+
+def names(text: str) -> tuple[str, ...]:
+    """The argparse type of a comma-separated list of names: at least one, none empty, none twice."""
+    items = tuple(part.strip() for part in text.split(","))
+    if not any(items):
+        raise argparse.ArgumentTypeError(f"expected one or more comma-separated names, got {text!r}")
+    if "" in items:
+        raise argparse.ArgumentTypeError(f"an empty name in {text!r}")
+    twice = sorted({n for n in items if items.count(n) > 1})
+    if twice:
+        raise argparse.ArgumentTypeError(f"{', '.join(twice)} named twice in {text!r}")
+    return items
+
+
+def url_host(host: str) -> str:
+    """``host`` as it goes in a URL: an IPv6 address in brackets (``ws://[::1]:8765``)."""
+    return f"[{host}]" if ":" in host else host
+
+
+class Parser(argparse.ArgumentParser):
+    """The command line's parser (and, through ``add_subparsers``, every subcommand's): a bad argument is
+    one line naming it, exit code 2, without the usage block."""
+
+    def error(self, message: str):
+        from fggrl.errors import one_line
+
+        self.exit(2, f"{self.prog}: {one_line(message)} (see {self.prog} --help)\n")
