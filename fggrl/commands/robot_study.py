@@ -48,6 +48,10 @@ def run(args) -> int:
     from fggrl.view.live import open_live
 
     overrides = parse_sets(args.set)
+    if args.hardware and args.backend == "sim":  # the sim robot has no servos, but a wrong file is still refused
+        from fggrl.physics.spec import load_physics
+
+        load_physics(args.hardware)
     live = open_live(args.live, name="fggrl robot-study")  # a port in use: the study does not start
     jobs = 1 if live is not None else job_count(args.jobs, "local")  # one robot drawn at a time
     try:
