@@ -13,7 +13,7 @@ from pathlib import Path
 from fggrl.model.geometry import Robot
 from fggrl.model.state import decode
 from fggrl.model.tables import SuccessorSets, Tables, build_tables
-from fggrl.specs.experiment import Epoch, Experiment, load_experiment, resolve
+from fggrl.specs.experiment import Epoch, Experiment, check_against_robot, load_experiment, resolve
 from fggrl.specs.learning import FiveLeggedSuccess, Learning, SuccessMargin, load_learning
 from fggrl.specs.robot import load_robot
 
@@ -68,7 +68,9 @@ class Setup:
         exp = load_experiment(experiment)
         robot_path = Path(robot) if robot else resolve(exp, exp.robot_path)
         learning_path = Path(learning) if learning else resolve(exp, exp.learning_path)
-        return cls(load_robot(robot_path), load_learning(learning_path), exp,
+        robot_spec = load_robot(robot_path)
+        check_against_robot(exp, robot_spec)
+        return cls(robot_spec, load_learning(learning_path), exp,
                    {"experiment": exp.source, "robot": str(robot_path), "learning": str(learning_path)})
 
     def texts(self) -> dict[str, str]:

@@ -121,6 +121,7 @@ class SpecBase:
             path = Path(self.fixed[kind]) if self.fixed[kind] else exp_spec.resolve(experiment, named)
             built[kind] = self._build(kind, path, by_kind)
             paths[kind] = str(path)
+        exp_spec.check_against_robot(experiment, built["robot"])
         return Setup(built["robot"], built["learning"], experiment, paths)
 
     def check_key(self, key: str) -> None:

@@ -141,6 +141,29 @@ def check_consistency(data: dict, path: Path) -> None:
                 raise SpecError(path, f"paper.success.{k}", f"expected a count of episodes 0..{n}, got {show(v)}")
 
 
+def check_against_robot(experiment: Experiment, robot) -> None:
+    """What the experiment asks of ``robot`` is within its reach: a margin-above criterion (section 6) at
+    most the largest stability margin of any state with the epoch's deficient legs, or no episode could
+    ever succeed. A SpecError naming the experiment's file and key otherwise."""
+    import numpy as np
+
+    from fggrl.model.geometry import margin_table
+
+    largest: dict[tuple, float] = {}
+    for i, e in enumerate(experiment.epochs):
+        if e.success is None or e.success.kind != "margin-above":
+            continue
+        if e.deficient_legs not in largest:
+            margins = margin_table(robot, e.deficient_legs)
+            largest[e.deficient_legs] = float(np.nanmax(margins)) if not np.isnan(margins).all() else -np.inf
+        top = largest[e.deficient_legs]
+        if e.success.margin_cm > top + 1e-9:
+            legs = f" with leg {', '.join(map(str, e.deficient_legs))} deficient" if e.deficient_legs else ""
+            raise SpecError(experiment.source, f"epochs[{i}].success.margin_cm",
+                            f"{e.success.margin_cm:g} cm is more than the robot {robot.name} reaches in any state"
+                            f"{legs} ({top:g} cm, {robot.source or 'its spec'}): no episode could succeed")
+
+
 def experiment_from_dict(data: dict, source: str = "") -> Experiment:
     epochs, first = [], 1
     for e in data["epochs"]:
