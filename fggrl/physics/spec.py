@@ -19,10 +19,13 @@ from fggrl.specs.paths import spec_path
 from fggrl.specs.schema import Field, ListOf, read_toml, validate_table
 
 POSITIVE = dict(minimum=0.0)  # with _positive() below: strictly above zero
+# simulated time per probe: settle_ms / timestep_ms physics steps per state stood, for each of 46,656 states
+SETTLE_MS = dict(minimum=0.0, maximum=60_000.0, why="a body left a minute alone has settled or fallen")
 
 PHYSICS_SCHEMA = {
-    "timestep_ms": Field(float, **POSITIVE),
-    "settle_ms": Field(float, **POSITIVE),
+    "timestep_ms": Field(float, minimum=0.01, maximum=100.0, why="a rigid-body step longer than 0.1 s is no "
+                                                                  "simulation of a servo"),
+    "settle_ms": Field(float, **SETTLE_MS),
     "tilt_limit_deg": Field(float, **POSITIVE, maximum=90.0),
     "body": Field({
         "mass_kg": Field(float, **POSITIVE),
