@@ -1,0 +1,210 @@
+"""The hostile suite (issue 20): absurd, negative and unsafe inputs to every command, each refused at once in
+one line naming the input, exit code 2, no traceback, nothing written, no process left behind.
+
+Each case is named by what it feeds in. Values on the command line are refused while it is read (the
+shared types of fggrl.arguments); values in files when the file is loaded (machines, specs)."""
+
+import os
+import re
+import time
+from pathlib import Path
+
+import pytest
+
+from fggrl.cli import main
+from fggrl.specs.paths import MACHINES_DIR, SPECS_DIR
+
+AT_ONCE = 10  # seconds: refused before any work (a loaded machine is slow to import)
+BIG = str(10**12)
+
+
+def children() -> set[int]:
+    """The processes whose parent is this one (from /proc: no process may outlive a refused command)."""
+    me, out = os.getpid(), set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == me:
+                out.add(int(entry))
+    return out
+
+
+def refused(capsys, argv, *named: str, code: int = 2) -> str:
+    """Run ``fggrl argv`` in this process: ``code``, one line on stderr naming each of ``named``, nothing on
+    stdout, at once, no child left. The line."""
+    before = children()
+    t0 = time.perf_counter()
+    got = main([str(a) for a in argv])
+    seconds = time.perf_counter() - t0
+    out, err = capsys.readouterr()
+    assert got == code, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert out == "", out
+    for n in named:
+        assert n in err, err
+    assert seconds < AT_ONCE, f"refused after {seconds:.1f} s"
+    assert children() <= before
+    return err.strip()
+
+
+# --- numbers on the command line: one shared set of types ------------------------------------------------
+
+SWEEP = SPECS_DIR / "sweeps" / "paper-readings.toml"
+SEED_COMMANDS = {
+    "montecarlo": ["montecarlo"], "sweep": ["sweep", SWEEP], "robot-study": ["robot-study"],
+    "physics-compare": ["physics", "compare"], "benchmark-faults": ["benchmark", "faults"],
+    "benchmark-agents": ["benchmark", "agents"],
+}
+
+
+@pytest.mark.parametrize("command", SEED_COMMANDS)
+def test_seed_minus_one(command, capsys):
+    refused(capsys, [*SEED_COMMANDS[command], "--seed", "-1"], "--seed", "'-1'")
+
+
+def test_run_seed_minus_one_creates_no_log(tmp_path, capsys):
+    out = tmp_path / "run.mcap"
+    refused(capsys, ["run", "--seed", "-1", "--out", out, "--no-plot"], "--seed")
+    assert not out.exists()
+
+
+SIZES = {  # name: (argv, option)
+    "montecarlo-episodes-1e12": (["montecarlo", "--episodes", BIG], "--episodes"),
+    "run-steps-1e12": (["run", "--steps", BIG, "--no-plot"], "--steps"),
+    "robot-study-episodes-1e12": (["robot-study", "--episodes", BIG], "--episodes"),
+    "benchmark-agents-seeds-1e12": (["benchmark", "agents", "--seeds", BIG], "--seeds"),
+    "benchmark-agents-steps-1e12": (["benchmark", "agents", "--steps", BIG], "--steps"),
+    "sweep-episodes-1e12": (["sweep", SWEEP, "--episodes", BIG], "--episodes"),
+    "physics-samples-1e12": (["physics", "compare", "--samples", BIG], "--samples"),
+    "montecarlo-episodes-0": (["montecarlo", "--episodes", "0"], "--episodes"),
+    "robot-study-episodes-0": (["robot-study", "--episodes", "0"], "--episodes"),
+    "montecarlo-jobs-0": (["montecarlo", "--jobs", "0"], "--jobs"),
+    "montecarlo-jobs-minus-1": (["montecarlo", "--jobs", "-1"], "--jobs"),
+    "physics-jobs-0": (["physics", "compare", "--jobs", "0"], "--jobs"),
+    "physics-jobs-minus-1": (["physics", "compare", "--jobs", "-1"], "--jobs"),
+    "robot-study-jobs-0": (["robot-study", "--jobs", "0"], "--jobs"),
+    "robot-study-jobs-minus-1": (["robot-study", "--jobs", "-1"], "--jobs"),
+    "benchmark-agents-tail-minus-1": (["benchmark", "agents", "--tail", "-1"], "--tail"),
+    "benchmark-agents-tail-0": (["benchmark", "agents", "--tail", "0"], "--tail"),
+    "benchmark-agents-tail-1000-on-20-steps": (["benchmark", "agents", "--steps", "20", "--tail", "1000"], "--tail"),
+    "benchmark-agents-empty-agents": (["benchmark", "agents", "--agents", ""], "--agents"),
+    "benchmark-agents-agent-twice": (["benchmark", "agents", "--agents", "fggrl,sarsa,fggrl"], "fggrl named twice"),
+    "benchmark-agents-empty-agent": (["benchmark", "agents", "--agents", "fggrl,,sarsa"], "--agents"),
+    "virtual-robot-port-plus": (["virtual-robot", "--tcp", "+47007"], "'+47007'"),
+    "virtual-robot-port-underscore": (["virtual-robot", "--tcp", "47_009"], "'47_009'"),
+    "virtual-robot-port-70000": (["virtual-robot", "--tcp", "70000"], "--tcp"),
+    "run-live-port-underscore": (["run", "--live", "127.0.0.1:47_009", "--no-plot"], "--live"),
+    "run-live-unbracketed-ipv6": (["run", "--live", "::1:8765", "--no-plot"], "brackets"),
+    "robot-study-live-port-plus": (["robot-study", "--live", ":+8765"], "--live"),
+    "state-deficient-leg-7": (["state", "3-0-3-0-3-3", "--deficient", "7"], "--deficient"),
+}
+
+
+@pytest.mark.parametrize("case", SIZES)
+def test_number_out_of_bounds(case, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # nothing may be written, not even a default log or output folder
+    argv, option = SIZES[case]
+    refused(capsys, argv, option)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_maximum_is_in_the_help(capsys):
+    from fggrl.arguments import MAX_EPISODES
+
+    assert main(["montecarlo", "--help"]) == 0
+    assert f"at most {MAX_EPISODES:,}" in " ".join(capsys.readouterr().out.split())
+
+
+def test_jobs_1000_is_capped_at_the_cpus(capsys):
+    from fggrl.batch.runner import usable_cpus
+
+    before = children()
+    assert main(["robot-study", "--backend", "sim", "--episodes", "1", "--jobs", "1000", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert f"--jobs 1000 capped at {usable_cpus()}" in err and "Traceback" not in err
+    assert children() <= before
+
+
+def test_live_on_ipv6_loopback_prints_a_url(tmp_path, capsys):
+    pytest.importorskip("foxglove")
+    assert main(["run", "--steps", "1", "--no-plot", "--out", str(tmp_path / "r.mcap"), "--live", "[::1]:0"]) == 0
+    err = capsys.readouterr().err
+    if "warning:" in err:
+        pytest.skip(f"no IPv6 loopback here: {err.strip()}")
+    assert re.search(r"live view: ws://\[::1\]:\d+ ", err), err
+
+
+# --- files that are not what the option names --------------------------------------------------------------
+
+@pytest.mark.parametrize("argv", [
+    ["robot-study", "--backend", "sim", "--episodes", "1", "--hardware", SPECS_DIR / "experiments" / "paper-table1.toml"],
+    ["physics", "compare", "--samples", "1", "--hardware", SPECS_DIR / "ea308.toml"],
+    ["verify", "--hardware", SPECS_DIR / "learning.toml"],
+], ids=["robot-study-sim", "physics-compare", "verify"])
+def test_hardware_given_another_spec(argv, capsys):
+    refused(capsys, argv, str(argv[-1]), "unknown key")
+
+
+def test_hardware_settle_ms_1e12(tmp_path, capsys):
+    text = (SPECS_DIR / "ea308-hardware.toml").read_text()
+    assert "\nsettle_ms = 500 " in text
+    path = tmp_path / "hw.toml"
+    path.write_text(text.replace("\nsettle_ms = 500 ", f"\nsettle_ms = {BIG} ", 1))
+    refused(capsys, ["physics", "compare", "--samples", "1", "--hardware", path], str(path), "physics.settle_ms")
+
+
+def test_success_margin_beyond_the_robot(tmp_path, capsys):
+    text = (SPECS_DIR / "experiments" / "paper-table1.toml").read_text()
+    path = tmp_path / "exp.toml"
+    path.write_text(text.replace("margin_cm = 6.0", "margin_cm = 60.0", 1)
+                    .replace('robot = "ea308.toml"', f'robot = "{SPECS_DIR / "ea308.toml"}"')
+                    .replace('learning = "learning.toml"', f'learning = "{SPECS_DIR / "learning.toml"}"'))
+    out = tmp_path / "run.mcap"
+    line = refused(capsys, ["run", "--experiment", path, "--steps", "1", "--no-plot", "--out", out],
+                   str(path), "epochs[0].success.margin_cm", "21 cm")
+    assert not out.exists(), line
+    refused(capsys, ["montecarlo", "--set", "experiment.epochs.A.success.margin_cm=22", "--episodes", "1"],
+            "epochs[0].success.margin_cm")
+
+
+# --- machines that are not total or not safe: refused when loaded ------------------------------------------
+
+SUPERVISOR = (MACHINES_DIR / "supervisor.toml").read_text()
+LEG = (MACHINES_DIR / "leg.toml").read_text()
+MACHINE_EDITS = {  # name: (which file, old, new, what the line names)
+    "supervisor-without-execute": ("supervisor", '  on_enter = ["execute"]\n', "", "'stable' is read"),
+    "supervisor-halt-without-stop-robot": ("supervisor", 'dest = "stopped"\nafter = ["stop_robot"]', 'dest = "stopped"',
+                                           "'halt' from '*' does not run 'stop_robot'"),
+    "supervisor-finish-without-stop-robot": ("supervisor", 'dest = "finished"\nafter = ["stop_robot"]',
+                                             'dest = "finished"', "stops in 'finished' without 'stop_robot'"),
+    "supervisor-halt-not-from-every-state": ("supervisor", 'trigger = "halt"\nsource = "*"',
+                                             'trigger = "halt"\nsource = ["idle", "ready"]', "has no 'halt' transition"),
+    "supervisor-recover-not-total": ("supervisor", 'dest = "reinitialise"\nunless = ["attempts_left"]',
+                                     'dest = "reinitialise"\nconditions = ["stable"]\nunless = ["attempts_left"]',
+                                     "in state 'five.fallen', 'recover' with attempts_left false, stable false"),
+    "supervisor-step-not-total": ("supervisor", 'unless = ["on_five_legs", "good_at_commanded_speed"]',
+                                  'conditions = ["walking_on_six_legs"]\nunless = ["on_five_legs", '
+                                  '"good_at_commanded_speed"]', "in state 'ready', 'step' with"),
+    "leg-cannot-land-at-5": ("leg", 'dest = [1, 2, 3, 4, 5]\nconditions = ["reaches_target", "speed_allows"]',
+                             'dest = [1, 2, 3, 4]\nconditions = ["reaches_target", "speed_allows"]',
+                             "in state '0', 'land' towards '5'"),
+}
+
+
+@pytest.mark.parametrize("case", MACHINE_EDITS)
+def test_edited_machine(case, tmp_path, capsys):
+    which, old, new, says = MACHINE_EDITS[case]
+    folder = tmp_path / "machines"
+    folder.mkdir()
+    for name, text in (("supervisor", SUPERVISOR), ("leg", LEG)):
+        if name == which:
+            assert old in text, old
+            text = text.replace(old, new, 1)
+        (folder / f"{name}.toml").write_text(text)
+    out = tmp_path / "run.mcap"
+    refused(capsys, ["run", "--machines", folder, "--steps", "1", "--no-plot", "--out", out],
+            str(folder / f"{which}.toml"), says)
+    assert not out.exists()
