@@ -137,3 +137,86 @@ def test_a_signal_waits_for_a_critical_write_and_a_second_one_is_ignored():
         os.kill(os.getpid(), signal.SIGHUP)  # during the clean-up: ignored
         done.append("clean-up finished")
     assert done[-1] == "clean-up finished" and signal.getsignal(signal.SIGTERM) == before
+
+
+# --- a signal at any moment, and commands with workers (issue 20) --------------------------------------
+
+# The child arms a timer at the program's first line (fggrl/__main__.py: exit_at_once) and, when it
+# fires, sends itself the signal: the moments run from the reading of the command line through the
+# imports, the loading of the specs and the opening of the log into the run.
+AT_A_MOMENT = """\
+import os, signal, sys, runpy
+from fggrl.signals import exit_at_once
+exit_at_once()
+signal.signal(signal.SIGALRM, lambda *_: os.kill(os.getpid(), {signum}))
+signal.setitimer(signal.ITIMER_REAL, {seconds})
+sys.argv = ["fggrl", *{argv!r}]
+runpy.run_module("fggrl", run_name="__main__", alter_sys=True)
+"""
+MOMENTS = [(0.0005, signal.SIGINT), (0.004, signal.SIGTERM), (0.015, signal.SIGHUP), (0.05, signal.SIGINT),
+           (0.15, signal.SIGTERM), (0.4, signal.SIGHUP), (1.2, signal.SIGINT)]
+
+
+@pytest.mark.parametrize("seconds, signum", MOMENTS, ids=[f"{s.name}-{t * 1000:g}ms" for t, s in MOMENTS])
+def test_a_signal_at_any_moment_gives_its_code_and_a_log_that_passes_check(tmp_path, seconds, signum):
+    from fggrl.cli import main
+
+    out = tmp_path / "run.mcap"
+    argv = ["run", "--steps", "20000", "--no-plot", "--out", str(out)]
+    code = AT_A_MOMENT.format(signum=int(signum), seconds=seconds, argv=argv)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=DEADLINE)
+    assert done.returncode == 128 + signum, done.stderr
+    line = last_line(done.stderr)
+    assert "stopped by" in line or "interrupted by" in line, line
+    assert "success" not in done.stdout
+    if out.exists():  # no log, or one that passes check
+        assert main(["check", str(out)]) == 0
+
+
+def session_processes(sid: int) -> list[int]:
+    """Every process of the session ``sid`` (a command started in a session of its own, and its workers)."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                fields = open(f"/proc/{entry}/stat").read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[3]) == sid:
+                found.append(int(entry))
+    return found
+
+
+POOLED = {  # name: (command line, how the signal is sent)
+    "robot-study-ctrl-c-to-the-group": (["robot-study", "--backend", "sim", "--episodes", "2000", "--jobs", "2"],
+                                        signal.SIGINT, "group"),
+    "robot-study-sigterm": (["robot-study", "--backend", "sim", "--episodes", "2000", "--jobs", "2"],
+                            signal.SIGTERM, "parent"),
+    "benchmark-agents-sighup": (["benchmark", "agents", "--agents", "q-learning", "--seeds", "40", "--steps", "50000",
+                                 "--jobs", "2"], signal.SIGHUP, "parent"),
+}
+
+
+@pytest.mark.parametrize("case", POOLED)
+def test_a_command_with_workers_stops_them_all_on_a_signal(case):
+    argv, signum, to = POOLED[case]
+    proc = subprocess.Popen([sys.executable, "-m", "fggrl", *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + DEADLINE
+        while len(session_processes(proc.pid)) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)  # until both workers run
+        assert len(session_processes(proc.pid)) >= 3, "the workers never started"
+        (os.killpg if to == "group" else os.kill)(proc.pid, signum)
+        out, err = proc.communicate(timeout=DEADLINE)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == 128 + signum, err
+    name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+    assert last_line(err.decode()) == f"fggrl {argv[0]}: stopped by {name}"
+    deadline = time.monotonic() + 5
+    while session_processes(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)  # a worker killed a moment ago may still be leaving
+    assert session_processes(proc.pid) == [], "workers left behind"

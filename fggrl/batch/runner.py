@@ -34,6 +34,7 @@ from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
 from fggrl.errors import UsageError
 from fggrl.rng import episode_seed
+from fggrl.signals import STOP_SIGNALS
 
 EXECUTORS = ("local", "dask")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
@@ -49,6 +50,7 @@ def _start_worker(parent: int, initializer, initargs) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)  # blocked by _Pool._spawn_process across the fork
     if sys.platform.startswith("linux"):
         import ctypes
 
@@ -80,15 +82,32 @@ def stop_workers(pool) -> None:
     pool.shutdown(wait=True)  # the pool marks the work not done as broken (cancelling it here races with that)
 
 
+def _pool_class():
+    from concurrent.futures import ProcessPoolExecutor
+
+    class _Pool(ProcessPoolExecutor):
+        """Starts each worker with the stop signals blocked: one arriving during a fork would otherwise be
+        raised inside the fork's own hooks, where Python ignores it (the command would never stop), or in
+        the new worker before it has set its own handlers; they wait, and are taken after the fork."""
+
+        def _spawn_process(self):
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+            try:
+                super()._spawn_process()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+    return _Pool
+
+
 @contextmanager
 def worker_pool(jobs: int, initializer=None, initargs: tuple = (), method: str | None = None):
     """A ProcessPoolExecutor of ``jobs`` workers (``method``: fork, spawn or the platform's default) that
     never outlives the block: leaving it on a stop signal or an error ends every worker at once."""
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
 
     context = multiprocessing.get_context(method)
-    pool = ProcessPoolExecutor(jobs, mp_context=context, initializer=_start_worker,
+    pool = _pool_class()(jobs, mp_context=context, initializer=_start_worker,
                                initargs=(os.getpid(), initializer, initargs))
     try:
         yield pool
