@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from fggrl.signals import describe, exit_at_once, stop_on_signals
+from fggrl.signals import describe, exit_at_once
 
 
 def build_parser():
@@ -40,20 +40,25 @@ def console() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Parse ``argv`` and run the command; Ctrl-C, SIGTERM and SIGHUP stop it (fggrl.signals) with one line."""
+    """Parse ``argv`` and run the command; a stop signal ends it with one line and its code (fggrl.signals).
+
+    What a command must undo when stopped (a robot to halt, a log to close, workers to end) is done
+    inside its own ``stop_on_signals()`` (``fggrl run``, ``virtual-robot``, every worker pool); anywhere
+    else in the program a signal ends it at once (``exit_at_once``), and here, for a caller that
+    installed nothing, Ctrl-C is one line too.
+    """
     command = "fggrl"
-    with stop_on_signals():
+    try:
         try:
-            try:
-                args = build_parser().parse_args(argv)
-            except SystemExit as exc:  # --help, --version, or a bad argument (said in one line)
-                return exc.code if isinstance(exc.code, int) else 0
-            command = f"fggrl {args.command}"
-            return _run(args, command)
-        except KeyboardInterrupt as exc:  # a stop signal: the command's clean-up has run on the way here
-            what, code = describe(exc)
-            print(f"{command}: stopped by {what}", file=sys.stderr)
-            return code
+            args = build_parser().parse_args(argv)
+        except SystemExit as exc:  # --help, --version, or a bad argument (said in one line)
+            return exc.code if isinstance(exc.code, int) else 0
+        command = f"fggrl {args.command}"
+        return _run(args, command)
+    except KeyboardInterrupt as exc:  # a stop signal: the command's clean-up has run on the way here
+        what, code = describe(exc)
+        print(f"{command}: stopped by {what}", file=sys.stderr)
+        return code
 
 
 def _run(args, command: str) -> int:

@@ -7,7 +7,12 @@ supervisor's halt, the robot's safe stop, the end of the log. Two things make th
 - ``critical()`` marks a write that must not be cut (one log record, one command line to a servo
   controller): a signal arriving inside waits until the write is done;
 - once one signal has arrived, further ones are ignored, so a second cannot cut the clean-up short
-  (SIGKILL still can).
+  (SIGKILL still can);
+- a signal that arrives inside an import is taken a moment later, once the import is done (an
+  exception raised inside an extension's start-up can come out as an ImportError).
+
+Commands with something to undo use it: ``fggrl run`` and ``virtual-robot`` (the robot, the log),
+every worker pool (fggrl.batch.runner.worker_pool: the workers).
 
 A command stopped this way exits with 128 + the signal's number, as a shell reports it (130 for
 Ctrl-C, 143 for SIGTERM, 129 for SIGHUP).
@@ -63,6 +68,9 @@ class StopSignals:
 
     def _handler(self, signum, frame):
         global _arrived
+        if _importing(frame):  # raised inside an import, the stop could come out as an ImportError (numpy's
+            _again_soon(signum)  # C start-up turns it into one): it waits until the import is done
+            return
         _arrived = signum
         for s in STOP_SIGNALS:
             signal.signal(s, signal.SIG_IGN)  # the clean-up runs once, uninterrupted
@@ -94,6 +102,27 @@ class StopSignals:
 _active: StopSignals | None = None
 _arrived: int | None = None  # the stop signal a handler of this module took, if one did
 _MAIN = threading.main_thread().ident
+
+
+IMPORT_RETRY = 0.01  # seconds after which a stop signal that arrived inside an import is taken again
+
+
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (Python's import machinery is on the stack)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _again_soon(signum: int) -> None:
+    """Deliver ``signum`` to the main thread's handler again in IMPORT_RETRY seconds."""
+    import _thread
+
+    timer = threading.Timer(IMPORT_RETRY, _thread.interrupt_main, (signum,))
+    timer.daemon = True
+    timer.start()
 
 
 def _ignored(signum: int) -> bool:

@@ -34,7 +34,7 @@ from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
 from fggrl.errors import UsageError
 from fggrl.rng import episode_seed
-from fggrl.signals import STOP_SIGNALS
+from fggrl.signals import STOP_SIGNALS, stop_on_signals
 
 EXECUTORS = ("local", "dask")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
@@ -79,6 +79,9 @@ def stop_workers(pool) -> None:
         if p.exitcode is None:
             p.kill()
             p.join()
+    manager = pool._executor_manager_thread
+    if manager is not None and manager.ident is None:  # the signal came between its creation and its start
+        pool._executor_manager_thread = None
     pool.shutdown(wait=True)  # the pool marks the work not done as broken (cancelling it here races with that)
 
 
@@ -107,14 +110,15 @@ def worker_pool(jobs: int, initializer=None, initargs: tuple = (), method: str |
     import multiprocessing
 
     context = multiprocessing.get_context(method)
-    pool = _pool_class()(jobs, mp_context=context, initializer=_start_worker,
-                               initargs=(os.getpid(), initializer, initargs))
-    try:
-        yield pool
-    except BaseException:
-        stop_workers(pool)
-        raise
-    pool.shutdown(wait=True)
+    with stop_on_signals():  # a stop signal raises here, and the workers are ended on the way out
+        pool = _pool_class()(jobs, mp_context=context, initializer=_start_worker,
+                             initargs=(os.getpid(), initializer, initargs))
+        try:
+            yield pool
+        except BaseException:
+            stop_workers(pool)
+            raise
+        pool.shutdown(wait=True)
 
 
 @dataclass(frozen=True)

@@ -47,20 +47,28 @@ class Recorder:
             ns = self._last_ns = max(time.time_ns(), self._last_ns + 1)
         else:
             ns = self.step * STEP_NS + self.seq
-        self.writer.write(topic, message, ns)
         self.seq += 1
-        self.count += 1
-        if self.view is not None:
-            try:
-                drawn = self.view(topic, message, ns)
-            except Exception as e:  # the scene is for the eyes only: it must never stop a robot
-                self.view = None
-                print(f"warning: the 3D scene stopped at step {self.step} ({type(e).__name__}: {e}); "
-                      "the run goes on without it", file=sys.stderr)
-                return
-            for view_topic, view_message in drawn:
-                self.writer.write(view_topic, view_message, ns)
-                self.count += 1  # every message of the log, as check and replay count them
+        if topic != topics.RUN:
+            self._write(topic, message, ns)
+        for view_topic, view_message in self._draw(topic, message, ns):
+            self._write(view_topic, view_message, ns)
+        if topic == topics.RUN:  # after the robot it draws: nothing of the run follows its end or interruption
+            self._write(topic, message, ns)
+
+    def _write(self, topic: str, message, ns: int) -> None:
+        self.writer.write(topic, message, ns)
+        self.count += 1  # every message of the log, as check and replay count them
+
+    def _draw(self, topic: str, message: dict, ns: int) -> list:
+        if self.view is None:
+            return []
+        try:
+            return self.view(topic, message, ns)
+        except Exception as e:  # the scene is for the eyes only: it must never stop a robot
+            self.view = None
+            print(f"warning: the 3D scene stopped at step {self.step} ({type(e).__name__}: {e}); "
+                  "the run goes on without it", file=sys.stderr)
+            return []
 
 
 class MemoryWriter:
