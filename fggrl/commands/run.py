@@ -161,12 +161,18 @@ def _run(args, stops) -> int:
     with contextlib.ExitStack() as running:
         if live is not None:
             running.callback(live.close)
-        writer = running.enter_context(open_log(out, setup, machines, seed=args.seed, command=command,
-                                                backend=args.backend, clock=recorder.clock))
+        stops.hold()  # a stop signal waits until the log is open and the clean-up below is in place
+        try:
+            writer = running.enter_context(open_log(out, setup, machines, seed=args.seed, command=command,
+                                                    backend=args.backend, clock=recorder.clock))
+        except BaseException:
+            stops.release()
+            raise
         whole = _WholeRecords(writer, stops)
         recorder.writer = whole if live is None else live.mirror(whole)
         progress = _Progress() if args.progress or sys.stderr.isatty() else None
         try:
+            stops.release()  # the signal that came meanwhile, if one did, is handled here
             run_event(recorder, "start", f"{command} (wall clock {time.strftime('%Y-%m-%dT%H:%M:%S%z')})")
             records = run_episode(setup, args.seed, backend=backend, recorder=recorder, steps=steps,
                                   machines=machines, progress=progress)
@@ -174,6 +180,9 @@ def _run(args, stops) -> int:
         except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the supervisor has halted the robot
             what, code = describe(exc)
             run_event(recorder, "interrupted", f"{what} at step {recorder.step}")
+            if recorder.step <= 1 and not backend.realtime:  # no step done: the log would hold nothing to check
+                running.callback(out.unlink, missing_ok=True)  # as the run ends (running it again reproduces it)
+                raise RunStopped(f"stopped by {what} before the first step was done; no log kept", code) from None
             raise RunStopped(f"interrupted by {what} at step {recorder.step}; the log {out} holds the run so far",
                              code) from None
         except Exception as exc:
