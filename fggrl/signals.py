@@ -11,8 +11,10 @@ supervisor's halt, the robot's safe stop, the end of the log. Two things make th
 - a signal that arrives inside an import is taken a moment later, once the import is done (an
   exception raised inside an extension's start-up can come out as an ImportError).
 
-Commands with something to undo use it: ``fggrl run`` and ``virtual-robot`` (the robot, the log),
-every worker pool (fggrl.batch.runner.worker_pool: the workers).
+Commands with something to undo use it: ``fggrl run`` and ``virtual-robot`` (the robot, the log).
+A worker pool (fggrl.batch.runner.worker_pool) raises nothing from its handler: raised inside the
+pool's own locks or fork hooks, an exception can hold a lock for ever or be ignored; its handler
+ends the workers, and the command stops when it next waits on them.
 
 A command stopped this way exits with 128 + the signal's number, as a shell reports it (130 for
 Ctrl-C, 143 for SIGTERM, 129 for SIGHUP).
@@ -128,6 +130,14 @@ def _again_soon(signum: int) -> None:
 def _ignored(signum: int) -> bool:
     """Whether the program was started with ``signum`` ignored (``nohup``, a background job): it stays so."""
     return signal.getsignal(signum) == signal.SIG_IGN
+
+
+def note_arrival(signum: int) -> bool:
+    """Record that ``signum`` arrived (for a handler of its own, such as a worker pool's): the program's
+    at-once exit then ignores the ones after it. False when one had arrived before."""
+    global _arrived
+    first, _arrived = _arrived is None, signum if _arrived is None else _arrived
+    return first
 
 
 def _exit_now(signum, frame) -> None:

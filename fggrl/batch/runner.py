@@ -34,7 +34,7 @@ from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
 from fggrl.errors import UsageError
 from fggrl.rng import episode_seed
-from fggrl.signals import STOP_SIGNALS, stop_on_signals
+from fggrl.signals import STOP_SIGNALS, Terminated, note_arrival
 
 EXECUTORS = ("local", "dask")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
@@ -66,10 +66,15 @@ def _start_worker(parent: int, initializer, initargs) -> None:
 
 def stop_workers(pool) -> None:
     """End ``pool``'s workers now (SIGTERM, then SIGKILL after END_WAIT), dropping the work not yet done."""
+    from concurrent.futures import Future
+
     processes = list((pool._processes or {}).values())  # the pool's own table; gone after shutdown
-    pending = pool._pending_work_items  # Python 3.11's pool sets an error on each when its workers end, and
-    for key in [k for k, item in pending.items() if item.future.cancelled()]:  # a cancelled one (pool.map
-        pending.pop(key, None)  # cancels what it has not read) makes it print InvalidStateError
+
+    # when its workers end, the pool marks each pending item broken; on a cancelled one (pool.map cancels
+    # what it has not read) Python 3.11 fails with InvalidStateError: such an item gets a stand-in future
+    for item in list(pool._pending_work_items.values()):  # (a copy: the pool's thread changes the table)
+        if item.future.cancelled():
+            item.future = Future()
     for p in processes:
         if p.exitcode is None:
             p.terminate()
@@ -79,9 +84,6 @@ def stop_workers(pool) -> None:
         if p.exitcode is None:
             p.kill()
             p.join()
-    manager = pool._executor_manager_thread
-    if manager is not None and manager.ident is None:  # the signal came between its creation and its start
-        pool._executor_manager_thread = None
     pool.shutdown(wait=True)  # the pool marks the work not done as broken (cancelling it here races with that)
 
 
@@ -89,11 +91,22 @@ def _pool_class():
     from concurrent.futures import ProcessPoolExecutor
 
     class _Pool(ProcessPoolExecutor):
-        """Starts each worker with the stop signals blocked: one arriving during a fork would otherwise be
-        raised inside the fork's own hooks, where Python ignores it (the command would never stop), or in
-        the new worker before it has set its own handlers; they wait, and are taken after the fork."""
+        """Starts each worker with the stop signals blocked (they wait, and are taken after the fork, never
+        inside its hooks or in the new worker before it has set its own handlers); none after a stop."""
+
+        stopped: int | None = None  # the stop signal that ended the workers
+
+        def map(self, fn, *iterables, timeout=None, chunksize=1):
+            """The results in order, as ProcessPoolExecutor.map, without cancelling the rest on an error: a
+            cancel racing with the pool marking its work broken makes Python 3.11 print InvalidStateError."""
+            if timeout is not None or chunksize != 1:
+                return super().map(fn, *iterables, timeout=timeout, chunksize=chunksize)
+            futures = [self.submit(fn, *args) for args in zip(*iterables)]
+            return (f.result() for f in futures)
 
         def _spawn_process(self):
+            if self.stopped is not None:
+                raise Terminated(self.stopped)
             blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
             try:
                 super()._spawn_process()
@@ -103,22 +116,49 @@ def _pool_class():
     return _Pool
 
 
+def _end_workers(pool, signum: int, frame) -> None:
+    """The pool's stop-signal handler: end every worker (SIGTERM) and raise nothing here; whoever waits on
+    the pool then finds it broken, and the pool's block raises Terminated."""
+    if pool.stopped is not None or not note_arrival(signum):
+        return
+    pool.stopped = signum
+    for p in list((pool._processes or {}).values()):
+        try:
+            os.kill(p.pid, signal.SIGTERM)
+        except (ProcessLookupError, TypeError):  # gone already, or not started
+            pass
+
+
 @contextmanager
 def worker_pool(jobs: int, initializer=None, initargs: tuple = (), method: str | None = None):
     """A ProcessPoolExecutor of ``jobs`` workers (``method``: fork, spawn or the platform's default) that
-    never outlives the block: leaving it on a stop signal or an error ends every worker at once."""
+    never outlives the block: a stop signal ends every worker at once and the block raises Terminated;
+    leaving it on an error ends them too."""
+    import functools
     import multiprocessing
 
     context = multiprocessing.get_context(method)
-    with stop_on_signals():  # a stop signal raises here, and the workers are ended on the way out
-        pool = _pool_class()(jobs, mp_context=context, initializer=_start_worker,
-                             initargs=(os.getpid(), initializer, initargs))
+    pool = _pool_class()(jobs, mp_context=context, initializer=_start_worker,
+                         initargs=(os.getpid(), initializer, initargs))
+    main = threading.current_thread() is threading.main_thread()
+    handler = functools.partial(_end_workers, pool)
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS
+                if main and signal.getsignal(s) != signal.SIG_IGN}
+    try:
         try:
             yield pool
         except BaseException:
             stop_workers(pool)
+            if pool.stopped is not None:
+                raise Terminated(pool.stopped) from None  # (the pool's own error on the way: a broken pool)
             raise
+        if pool.stopped is not None:
+            stop_workers(pool)
+            raise Terminated(pool.stopped)
         pool.shutdown(wait=True)
+    finally:
+        for s, old in previous.items():
+            signal.signal(s, old)  # (the program's, which ignores the signals after a first: fggrl.signals)
 
 
 @dataclass(frozen=True)
