@@ -146,7 +146,7 @@ def test_a_locked_leg_changes_only_the_geometry_fggrl_walks_on(tables):
 def test_fault_table_bad_arguments_get_one_line(capsys, argv):
     assert main(["benchmark", "faults", *argv]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("fggrl benchmark:")
+    assert err.count("\n") == 1 and err.startswith("fggrl benchmark")  # "fggrl benchmark faults: argument ..."
 
 
 def test_benchmark_takes_a_learning_spec(tmp_path, capsys):

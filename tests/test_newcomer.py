@@ -92,7 +92,8 @@ def test_virtual_robot_flags_set_its_faults(flags, words):
 
 def test_virtual_robot_refuses_a_negative_count(capsys):
     assert main(["virtual-robot", "--silent-after", "-1"]) == 2
-    assert "--silent-after -1" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--silent-after" in err and "'-1'" in err and err.count("\n") == 1
 
 
 def test_the_run_figure_shows_the_margins_that_matter_falls_and_only_the_steps_run():
