@@ -7,15 +7,31 @@ supervisor's halt, the robot's safe stop, the end of the log. Two things make th
 - ``critical()`` marks a write that must not be cut (one log record, one command line to a servo
   controller): a signal arriving inside waits until the write is done;
 - once one signal has arrived, further ones are ignored, so a second cannot cut the clean-up short
-  (SIGKILL still can).
+  (SIGKILL still can);
+- a signal that arrives inside an import is taken a moment later, once the import is done (an
+  exception raised inside an extension's start-up can come out as an ImportError).
+
+Commands with something to undo use it: ``fggrl run`` and ``virtual-robot`` (the robot, the log).
+A worker pool (fggrl.batch.runner.worker_pool) raises nothing from its handler: raised inside the
+pool's own locks or fork hooks, an exception can hold a lock for ever or be ignored; its handler
+ends the workers, and the command stops when it next waits on them.
 
 A command stopped this way exits with 128 + the signal's number, as a shell reports it (130 for
 Ctrl-C, 143 for SIGTERM, 129 for SIGHUP).
+
+The program installs ``exit_at_once`` as its first line (``fggrl/__main__.py``, ``fggrl.cli.console``):
+before the command line is read and after the command has returned, nothing is under way, so a stop
+signal ends the program at once with its code and one line. A signal the program was started with
+ignored (``nohup`` ignores SIGHUP, a shell's background job SIGINT) stays ignored. Before the
+program's first line the interpreter is starting: a signal there is Python's (SIGTERM and SIGHUP end
+the process, which a shell reports as 143 and 129).
 """
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 
@@ -53,6 +69,11 @@ class StopSignals:
         self._holds = 0
 
     def _handler(self, signum, frame):
+        global _arrived
+        if _importing(frame):  # raised inside an import, the stop could come out as an ImportError (numpy's
+            _again_soon(signum)  # C start-up turns it into one): it waits until the import is done
+            return
+        _arrived = signum
         for s in STOP_SIGNALS:
             signal.signal(s, signal.SIG_IGN)  # the clean-up runs once, uninterrupted
         if self._holds:
@@ -81,7 +102,67 @@ class StopSignals:
 
 
 _active: StopSignals | None = None
+_arrived: int | None = None  # the stop signal a handler of this module took, if one did
 _MAIN = threading.main_thread().ident
+
+
+IMPORT_RETRY = 0.01  # seconds after which a stop signal that arrived inside an import is taken again
+
+
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (Python's import machinery is on the stack)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _again_soon(signum: int) -> None:
+    """Deliver ``signum`` to the main thread's handler again in IMPORT_RETRY seconds."""
+    import _thread
+
+    timer = threading.Timer(IMPORT_RETRY, _thread.interrupt_main, (signum,))
+    timer.daemon = True
+    timer.start()
+
+
+def _ignored(signum: int) -> bool:
+    """Whether the program was started with ``signum`` ignored (``nohup``, a background job): it stays so."""
+    return signal.getsignal(signum) == signal.SIG_IGN
+
+
+def note_arrival(signum: int) -> bool:
+    """Record that ``signum`` arrived (for a handler of its own, such as a worker pool's): the program's
+    at-once exit then ignores the ones after it. False when one had arrived before."""
+    global _arrived
+    first, _arrived = _arrived is None, signum if _arrived is None else _arrived
+    return first
+
+
+def _exit_now(signum, frame) -> None:
+    if _arrived is not None:  # a command is already stopping (or has stopped) on an earlier signal
+        return
+    name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+    try:
+        sys.stdout.flush()  # what the command printed before the signal
+    except Exception:  # noqa: BLE001 - a closed or broken stdout: the code and the line still go out
+        pass
+    os.write(2, f"fggrl: stopped by {name}\n".encode())
+    os._exit(128 + signum)
+
+
+def exit_at_once() -> None:
+    """The program's first line: a stop signal while no command runs ends it at once, with its code.
+
+    Only for the program (not for a library that imports fggrl); ``stop_on_signals`` takes over while
+    a command runs and hands back to it after.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return
+    for s in STOP_SIGNALS:
+        if not _ignored(s):
+            signal.signal(s, _exit_now)
 
 
 @contextmanager
@@ -90,12 +171,14 @@ def stop_on_signals():
 
     Outside the main thread (where Python cannot handle signals) nothing is installed.
     """
-    global _active
+    global _active, _arrived
     stops = StopSignals()
     if threading.current_thread() is not threading.main_thread():
         yield stops
         return
-    previous = {s: signal.signal(s, stops._handler) for s in STOP_SIGNALS}
+    if _active is None:
+        _arrived = None
+    previous = {s: signal.signal(s, stops._handler) for s in STOP_SIGNALS if not _ignored(s)}
     outer, _active = _active, stops
     try:
         yield stops

@@ -145,10 +145,11 @@ def _options():
 
 def test_every_option_names_its_default_in_its_help():
     """As --help prints it: the option's own entry says its default (flags are off unless given)."""
-    from fggrl.cli import _every_parser, build_parser
+    from fggrl.arguments import every_parser
+    from fggrl.cli import build_parser
 
     silent = []
-    for p in _every_parser(build_parser()):
+    for p in every_parser(build_parser()):
         formatter = p._get_formatter()
         for a in p._actions:
             if a.option_strings and a.nargs != 0 and "default" not in formatter._format_action(a):

@@ -7,6 +7,10 @@ chunks; a worker builds the tables of a setup once and keeps them for the chunks
 An episode runs on the compiled kernel (fggrl.kernel) when the machines are the ones it implements
 (the shipped ones, or ``machines=None``); other machines run on the event-driven runtime, without a
 log: the same summaries, one to two orders of magnitude slower.
+
+Every pool of local processes in fggrl is a ``worker_pool``: its workers leave stop signals to the
+command (fggrl.signals), and when the command stops (a signal, an error) they are ended with it, never
+left behind.
 """
 
 from __future__ import annotations
@@ -17,10 +21,12 @@ import itertools
 import math
 import os
 import pickle
+import signal
 import sys
 import threading
 import time
 from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
@@ -28,10 +34,131 @@ from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
 from fggrl.errors import UsageError
 from fggrl.rng import episode_seed
+from fggrl.signals import STOP_SIGNALS, Terminated, note_arrival
 
 EXECUTORS = ("local", "dask")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
 IN_FLIGHT = 4  # chunks submitted ahead per worker
+END_WAIT = 2.0  # seconds a stopped pool's worker has to end on SIGTERM before it is killed
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies (Linux)
+
+
+def _start_worker(parent: int, initializer, initargs) -> None:
+    """In each pool worker, first: Ctrl-C (which a terminal sends to every process of the command) and
+    the command's own handlers are the command's, not the worker's; SIGTERM ends the worker at once; on
+    Linux the worker also ends if the command dies without stopping it (kill -9)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)  # blocked by _Pool._spawn_process across the fork
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        except (OSError, AttributeError):  # no prctl in this libc: the pool still stops its workers itself
+            pass
+        if os.getppid() != parent:  # the command died before prctl took effect
+            os._exit(128 + signal.SIGTERM)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def stop_workers(pool) -> None:
+    """End ``pool``'s workers now (SIGTERM, then SIGKILL after END_WAIT), dropping the work not yet done."""
+    from concurrent.futures import Future
+
+    processes = list((pool._processes or {}).values())  # the pool's own table; gone after shutdown
+
+    # when its workers end, the pool marks each pending item broken; on a cancelled one (pool.map cancels
+    # what it has not read) Python 3.11 fails with InvalidStateError: such an item gets a stand-in future
+    for item in list(pool._pending_work_items.values()):  # (a copy: the pool's thread changes the table)
+        if item.future.cancelled():
+            item.future = Future()
+    for p in processes:
+        if p.exitcode is None:
+            p.terminate()
+    deadline = time.monotonic() + END_WAIT
+    for p in processes:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.exitcode is None:
+            p.kill()
+            p.join()
+    pool.shutdown(wait=True)  # the pool marks the work not done as broken (cancelling it here races with that)
+
+
+def _pool_class():
+    from concurrent.futures import ProcessPoolExecutor
+
+    class _Pool(ProcessPoolExecutor):
+        """Starts each worker with the stop signals blocked (they wait, and are taken after the fork, never
+        inside its hooks or in the new worker before it has set its own handlers); none after a stop."""
+
+        stopped: int | None = None  # the stop signal that ended the workers
+
+        def map(self, fn, *iterables, timeout=None, chunksize=1):
+            """The results in order, as ProcessPoolExecutor.map, without cancelling the rest on an error: a
+            cancel racing with the pool marking its work broken makes Python 3.11 print InvalidStateError."""
+            if timeout is not None or chunksize != 1:
+                return super().map(fn, *iterables, timeout=timeout, chunksize=chunksize)
+            futures = [self.submit(fn, *args) for args in zip(*iterables)]
+            return (f.result() for f in futures)
+
+        def _spawn_process(self):
+            if self.stopped is not None:
+                raise Terminated(self.stopped)
+            blocked = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+            try:
+                super()._spawn_process()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+    return _Pool
+
+
+def _end_workers(pool, signum: int, frame) -> None:
+    """The pool's stop-signal handler: end every worker (SIGTERM) and raise nothing here; whoever waits on
+    the pool then finds it broken, and the pool's block raises Terminated."""
+    if pool.stopped is not None or not note_arrival(signum):
+        return
+    pool.stopped = signum
+    for p in list((pool._processes or {}).values()):
+        try:
+            os.kill(p.pid, signal.SIGTERM)
+        except (ProcessLookupError, TypeError):  # gone already, or not started
+            pass
+
+
+@contextmanager
+def worker_pool(jobs: int, initializer=None, initargs: tuple = (), method: str | None = None):
+    """A ProcessPoolExecutor of ``jobs`` workers (``method``: fork, spawn or the platform's default) that
+    never outlives the block: a stop signal ends every worker at once and the block raises Terminated;
+    leaving it on an error ends them too."""
+    import functools
+    import multiprocessing
+
+    context = multiprocessing.get_context(method)
+    pool = _pool_class()(jobs, mp_context=context, initializer=_start_worker,
+                         initargs=(os.getpid(), initializer, initargs))
+    main = threading.current_thread() is threading.main_thread()
+    handler = functools.partial(_end_workers, pool)
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS
+                if main and signal.getsignal(s) != signal.SIG_IGN}
+    try:
+        try:
+            yield pool
+        except BaseException:
+            stop_workers(pool)
+            if pool.stopped is not None:
+                raise Terminated(pool.stopped) from None  # (the pool's own error on the way: a broken pool)
+            raise
+        if pool.stopped is not None:
+            stop_workers(pool)
+            raise Terminated(pool.stopped)
+        pool.shutdown(wait=True)
+    finally:
+        for s, old in previous.items():
+            signal.signal(s, old)  # (the program's, which ignores the signals after a first: fggrl.signals)
 
 
 @dataclass(frozen=True)
@@ -171,8 +298,7 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
         for t in tasks:
             done(t, run_chunk(keys[t.point], payloads[t.point], t.start, t.seeds))
         return
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
 
     # fork is fastest (the workers inherit the imports); never fork a process that runs threads
     method = "fork" if hasattr(os, "fork") and threading.active_count() == 1 else "spawn"
@@ -183,7 +309,7 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
         if method == "fork":  # and the first setups' episode functions, tables built, ready to run
             for key, p in list(zip(keys, payloads))[:KEPT_SETUPS]:
                 _prepared(key, p)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context(method)) as pool:
+    with worker_pool(jobs, method=method) as pool:
         running: dict = {}
         for t in itertools.chain(tasks, [None]):  # a few chunks in flight: memory flat in the episodes
             if t is not None:

@@ -25,12 +25,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import Counter, defaultdict
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from fggrl.backends.base import Iteration
+from fggrl.batch.runner import worker_pool
 from fggrl.batch.stats import wilson
 from fggrl.hardware.spec import Hardware
 from fggrl.model.geometry import Robot, is_stable, margin_table
@@ -184,7 +184,7 @@ def _map(fn, items: list, size: int, extra: tuple, robots: int, init: tuple, job
         _init(*init)
         parts = [fn(t) for t in tasks]
     else:
-        with ProcessPoolExecutor(jobs, initializer=_init, initargs=init) as pool:
+        with worker_pool(jobs, _init, init) as pool:
             parts = list(pool.map(fn, tasks))
     per = -(-len(items) // size) if items else 0
     return [[x for part in parts[k * per:(k + 1) * per] for x in part] for k in range(robots)]
