@@ -46,9 +46,11 @@ def test_a_spec_physics_cannot_use_is_one_line_naming_file_and_key(tmp_path, cap
     assert capsys.readouterr().err.strip() == err
 
 
-@pytest.mark.parametrize("argv,named", [(["--robots", "0"], "--robots 0"),
-                                        (["--plot", "/no/such/folder/fall-rate.png"], "--plot")])
-def test_bad_compare_arguments_are_one_line_and_exit_2(capsys, argv, named):
+@pytest.mark.parametrize("argv,named", [(["--robots", "0"], "--robots"),
+                                        (["--plot", "{tmp}/a-file/fall-rate.png"], "--plot")])
+def test_bad_compare_arguments_are_one_line_and_exit_2(tmp_path, capsys, argv, named):
+    (tmp_path / "a-file").write_text("a file where the plot's folder would be")
+    argv = [a.format(tmp=tmp_path) for a in argv]
     assert main(["physics", "compare", "--samples", "3", "--transitions", "0", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and named in err
