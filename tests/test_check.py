@@ -123,11 +123,11 @@ def test_an_honest_log_is_sealed_and_its_seal_verified(table1_log):
 
 @pytest.mark.parametrize("field,value,where", [
     ("next", [9, 9, 9, 9, 9, 9], "next[0]: 9 is above 5"),
-    ("margin", "<missing>", "missing field 'margin'"),
+    ("reward", "<missing>", "missing field 'reward'"),
     ("state", "0-0-0-0-0-0", "state: expected array"),
     ("step", "42", "step: expected integer"),
     ("reward", "0.5", "reward: expected number"),
-    ("margin", float("nan"), "margin: expected number or null"),
+    ("margin", float("nan"), "margin: expected number"),
 ])
 def test_a_record_that_breaks_its_schema_is_a_violation_naming_step_and_field(table1_log, tmp_path, field, value,
                                                                               where):

@@ -58,7 +58,10 @@ def from_schema(s: dict) -> st.SearchStrategy:
             options.append(st.lists(from_schema(s["items"]), min_size=s.get("minItems", 0),
                                     max_size=s.get("maxItems", 4)))
         elif t == "object":
-            options.append(st.fixed_dictionaries({k: from_schema(v) for k, v in s.get("properties", {}).items()}))
+            props, required = s.get("properties", {}), set(s.get("required", ()))
+            options.append(st.fixed_dictionaries({k: from_schema(v) for k, v in props.items() if k in required},
+                                                 optional={k: from_schema(v) for k, v in props.items()
+                                                           if k not in required}))
     return st.one_of(options)
 
 
@@ -85,7 +88,7 @@ def test_step_topic_has_exactly_the_public_fields():
     fields = ["episode", "step", "epoch", "legs", "state", "next", "v_commanded", "v_used", "source", "margin",
               "reward", "attempts", "falls", "memorized_states", "memorized_transitions"]
     schema = SCHEMAS[STEP]
-    assert list(schema["properties"]) == fields and schema["required"] == fields
+    assert list(schema["properties"]) == fields and schema["required"] == [f for f in fields if f != "margin"]
     assert schema["additionalProperties"] is False
     assert schema["properties"]["source"]["enum"] == ["memorized-transition", "memorized-state", "fsg", "reset"]
     assert problems(schema, step_message(1)) == []
@@ -104,7 +107,8 @@ def test_every_topic_is_documented_and_the_doc_is_current():
     ({"v_used": True}, "expected integer"),
     ({"source": "guess"}, "is not one of"),
     ({"extra": 1}, "unexpected field 'extra'"),
-    ({"margin": float("nan")}, "expected number or null"),
+    ({"margin": float("nan")}, "expected number"),
+    ({"margin": None}, "expected number, got None"),  # an optional value is left out, never null
 ])
 def test_validator_rejects_bad_step_messages(change, complaint):
     found = problems(SCHEMAS[STEP], step_message(1, **change))
@@ -123,7 +127,9 @@ def test_every_topic_round_trips(messages):
     with tempfile.TemporaryDirectory() as tmp:
         log = read_log(write_log(Path(tmp) / "run.mcap", messages, validate=True))
     assert log.complete and log.recovered is None
-    assert [(t, m) for t, _, m in log.messages] == messages
+    sealed = ("steps", "digest")  # the writer seals a closing /fggrl/run event that does not say what it closes
+    assert [(t, {k: v for k, v in m.items() if k in w or not (t == RUN and k in sealed)})
+            for (t, _, m), (_, w) in zip(log.messages, messages)] == messages
     assert [ns for _, ns, _ in log.messages] == [1_000 + i for i in range(len(messages))]
     assert {t for t, _ in messages} <= set(log.schemas)
     assert all(log.schemas[t] == SCHEMAS[t] for t, _ in messages)
@@ -132,7 +138,7 @@ def test_every_topic_round_trips(messages):
 def test_metadata_attachments_and_profile(tmp_path):
     log = read_log(write_log(tmp_path / "run.mcap", mixed_messages(5)))
     assert log.profile == "fggrl" and log.library.startswith("fggrl/")
-    assert log.metadata == {"fggrl_version": "0.1.0", "log_format": "1", "seed": "7", "spec.robot": "pitch = 17\n"}
+    assert log.metadata == {"fggrl_version": "0.1.0", "log_format": "2", "seed": "7", "spec.robot": "pitch = 17\n"}
     assert log.attachments["robot.toml"].data == b"pitch = 17\n"
     assert log.attachments["robot.toml"].media_type == "application/toml"
 

@@ -18,6 +18,7 @@ from fggrl.errors import FggrlError
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.seal import Seal, step_text
+from fggrl.log.upgrade import require_current
 from fggrl.log.validate import Validator
 from fggrl.model.geometry import EPS, state_margin
 from fggrl.model.state import INITIAL_STATE, encode, fmt
@@ -125,6 +126,7 @@ def _load_setup(contents, rep: Report) -> Setup | None:
 
 def check_contents(contents, setup: Setup | None = None) -> Report:
     """Audit ``contents`` (from read_log or stream_log) in one pass, keeping one step's events at a time."""
+    require_current(contents)  # an older log format: one line, naming it
     rep = Report()
     setup = setup or _load_setup(contents, rep)
     if setup is None:
@@ -172,6 +174,7 @@ class _LogAudit:
             rep.violations.append(Violation(episode, step, "schema", f"{topic} {found[0]}{more}"))
             self.broken = True
             return
+        msg = T.as_read(topic, msg)  # optional fields left out become None for the rules
         if topic == T.RUN:
             if msg["event"] in CLOSING:
                 self.closing = msg

@@ -17,6 +17,7 @@ from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
 from fggrl.errors import FggrlError
 from fggrl.log import topics as T
+from fggrl.log.upgrade import require_current
 from fggrl.model.state import fmt
 
 NOT_REPLAYED = (T.RUN, T.SERIAL, *T.VIEW)  # wall-clock texts, device bytes and the drawn scene: the original run only
@@ -172,7 +173,7 @@ class ComparingWriter:
     def write(self, topic: str, message: dict, log_time_ns: int) -> None:
         if topic in self.skip:
             return
-        replayed = (topic, 0 if self.real_robot else log_time_ns, json.loads(json.dumps(message)))
+        replayed = (topic, 0 if self.real_robot else log_time_ns, json.loads(json.dumps(T.as_logged(topic, message))))
         recorded = next(self.recorded, None)
         if recorded is None:  # the log ends here; if the run was killed or halted, the replay has shown all it can
             if self.whole:
@@ -210,6 +211,7 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     from fggrl.runtime.recorder import Recorder, machines_from_metadata, run_event
     from fggrl.runtime.runner import run_episode
 
+    require_current(contents)  # an older log format: one line, naming it
     md = contents.metadata
     if "seed" not in md:
         raise FggrlError(f"{contents.path}: the log stores no seed; it cannot be replayed")

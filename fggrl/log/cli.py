@@ -1,4 +1,5 @@
-"""The ``fggrl log`` subcommands: ``log info LOG``, ``log export LOG --format F (--topic T [-o F] | --all --out D)``.
+"""The ``fggrl log`` subcommands: ``log info LOG``, ``log export LOG --format F (--topic T [-o F] | --all --out D)``,
+``log upgrade IN OUT``.
 
 Handlers return an exit code and raise LogError (an FggrlError) for an unreadable log; the main
 command line prints that one line. A log that was only partly recovered is a warning on stderr.
@@ -36,6 +37,12 @@ def add_parsers(subparsers) -> None:
     p.add_argument("-o", "--output", metavar="FILE", help="--topic: write to FILE instead of standard output")
     p.add_argument("--out", metavar="DIR", help="--all: the folder to write into (created if need be)")
     p.set_defaults(func=_export)
+
+    p = sub.add_parser("upgrade", help="rewrite a log of an older format into the current one",
+                       description="Rewrite a log of an older format (fggrl.log.upgrade) into the current one.")
+    p.add_argument("log", metavar="IN", help="an fggrl log of an older format")
+    p.add_argument("out", metavar="OUT", help="the log to write (not IN; replaced if it exists)")
+    p.set_defaults(func=_upgrade)
 
 
 def _info(args) -> int:
@@ -75,6 +82,20 @@ def _export(args) -> int:
     n = export(log, args.topic, args.format, args.output)
     print(f"{n} rows of {args.topic} written to {args.output}", file=sys.stderr)
     _warn_if_partial(log)
+    return 0
+
+
+def _upgrade(args) -> int:
+    from fggrl.log.upgrade import upgrade
+
+    u = upgrade(args.log, args.out)
+    scene = f", the 3D scene drawn again ({u.scene:,} messages)" if u.scene else ""
+    seal = "" if u.resealed else "; its end event was not sealed again (there is none, or its seal did not hold)"
+    print(f"{args.out}: format-{u.from_format} log {args.log} rewritten: {u.messages:,} events{scene}{seal}",
+          file=sys.stderr)
+    if u.recovered:
+        print(f"{args.log}: {u.recovered}; {args.out} holds what it held", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -4,18 +4,29 @@ from __future__ import annotations
 
 import sys
 
-from fggrl.log.topics import LOG_FORMAT, METADATA_KEYS, TOPICS, VIEW_TOPICS
+from fggrl.log.topics import LOG_FORMAT, METADATA_KEYS, OLD_FORMATS, TOPICS, VIEW_TOPICS
 from fggrl.log.writer import FLUSH_INTERVAL
 
+_OLD = ", ".join(f"format {k}: {v}" for k, v in OLD_FORMATS.items())
 _HEADER = f"""\
 # fggrl log topics
 
 <!-- Generated from fggrl/log/topics.py by `python -m fggrl.log.docs docs/log-topics.md`; do not edit. -->
 
 A run's log is an MCAP file with profile `fggrl` (log format {LOG_FORMAT}). Each topic is a channel with
-message encoding `json` and a `jsonschema` schema whose name is the schema title below. Every field is
-required and no other field is allowed; optional values are `null`. A *state* is an array of six
-leg-states 0..5, leg 1 first, e.g. `[4, 3, 0, 4, 0, 5]` for the paper's `[4 3 0 4 0 5]`.
+message encoding `json` and a `jsonschema` schema whose name is the schema title below. Each field
+has exactly one JSON type (Foxglove's schema parser refuses a list of types). Every field is required
+but those marked *optional*, which a message leaves out when it has no value: a log holds no `null`.
+No other field is allowed. A *state* is an array of six leg-states 0..5, leg 1 first, e.g.
+`[4, 3, 0, 4, 0, 5]` for the paper's `[4 3 0 4 0 5]`.
+
+The file has the MCAP library's default indexes (a message index in every chunk; a summary with the
+schemas, channels, chunk, attachment and metadata indexes and the statistics) and CRCs of every chunk
+and of the data section. `fggrl check`, `replay`, `log info` and `log export` read a log as a stream,
+so they also read one without indexes or summary (written by another tool, or cut off).
+
+A log of an older format ({_OLD}) is refused by `check` and `replay`, in one line naming its format;
+`fggrl log upgrade OLD NEW` rewrites it into the current format (`fggrl.log.upgrade`).
 
 Message log times depend on the run, and the metadata key `clock` says which:
 
@@ -69,7 +80,7 @@ supervisor's `halt`, a killed run up to the last event its file holds. Both read
 
 `fggrl log export LOG --topic T --format csv` (or `--csv`) writes one row per message: `log_time_ns`,
 then the fields in the order above. A state is one cell `4 3 0 4 0 5` (space-separated, read by pandas
-as a string); `null` is an empty cell; booleans are `true` / `false`; nested values (the Foxglove topics)
+as a string); an optional field left out is an empty cell; booleans are `true` / `false`; nested values (the Foxglove topics)
 are compact JSON.
 
 `--format jsonl` writes one JSON object per line, `{{"log_time_ns": ..., <the message's fields>}}`,
@@ -82,8 +93,7 @@ nested values kept (`pandas.read_json(path, lines=True)`). `--format parquet` (`
 
 def _type(s: dict) -> str:
     """A field's JSON Schema as a short phrase."""
-    types = s["type"] if isinstance(s["type"], list) else [s["type"]]
-    kind = types[0]
+    kind = s["type"]
     if "enum" in s:
         text = " or ".join(f'`"{v}"`' for v in s["enum"])
     elif kind == "array" and s.get("minItems") == s.get("maxItems") == 6:
@@ -96,7 +106,7 @@ def _type(s: dict) -> str:
         text = f"int >= {s['minimum']}"
     else:
         text = {"integer": "int", "boolean": "bool"}.get(kind, kind)
-    return text + (" or null" if "null" in types else "")
+    return text
 
 
 def render() -> str:
@@ -105,7 +115,9 @@ def render() -> str:
     out += [f"| `{k}` | {v} |\n" for k, v in METADATA_KEYS.items()]
     for t in TOPICS:
         out.append(f"\n## `{t.name}` ({t.title})\n\n{t.doc}\n\n| field | type | meaning |\n|---|---|---|\n")
-        out += [f"| `{name}` | {_type(s)} | {doc} |\n" for name, s, doc in t.fields]
+        optional = set(t.optional)
+        out += [f"| `{name}` | {_type(s)}{', optional' if name in optional else ''} | {doc} |\n"
+                for name, s, doc in t.fields]
     out.append(_VIEW_HEADER)
     for t in VIEW_TOPICS:
         out.append(f"\n### `{t.name}` ({t.title})\n\n{t.doc}\n\n")

@@ -1,8 +1,11 @@
 """Every topic of an fggrl log, with its JSON Schema and a one-line doc: the single place they are defined.
 
-Each message is one JSON object; every field listed is required (optional values are ``null``) and no
-other field is allowed. States are arrays of six leg-states 0..5, leg 1 first (``[4, 3, 0, 4, 0, 5]``).
-The view topics (``VIEW_TOPICS``: /tf, /fggrl/scene, /fggrl/events) carry Foxglove's own message
+Each message is one JSON object; every field has exactly one JSON type (what Foxglove's schema parser
+reads), every field is required but the optional ones, which a message leaves out when it has no value
+(never ``null``), and no other field is allowed. Producers hand the writer ``None`` for an optional value
+without one; ``as_logged`` leaves it out (the writer, the live view, replay), ``as_read`` puts ``None``
+back for the readers that expect every field (``fggrl check``). States are arrays of six leg-states 0..5, leg 1 first (``[4, 3, 0, 4, 0, 5]``).
+The view topics (``VIEW_TOPICS``: /tf_static, /tf, /fggrl/scene, /fggrl/events) carry Foxglove's own message
 types instead (fggrl.log.foxglove_schemas), so that Foxglove draws the robot; fggrl.view writes them.
 ``docs/log-topics.md`` is generated from this module (``python -m fggrl.log.docs docs/log-topics.md``).
 """
@@ -26,14 +29,19 @@ SERIAL = "/fggrl/serial"
 PHYSICS = "/fggrl/physics"
 RUN = "/fggrl/run"
 TF = "/tf"
+TF_STATIC = "/tf_static"
 SCENE = "/fggrl/scene"
 EVENTS = "/fggrl/events"
 
 # --- field types --------------------------------------------------------------------------------
 
 
-def _nullable(schema: dict) -> dict:
-    return {**schema, "type": [schema["type"], "null"]}
+class _Optional(dict):
+    """The schema of an optional field: left out of ``required``, and of a message that has no value for it."""
+
+
+def _optional(schema: dict) -> dict:
+    return _Optional(schema)
 
 
 def _enum(*values: str) -> dict:
@@ -70,6 +78,11 @@ class Topic:
     fields: tuple[tuple[str, dict, str], ...]
 
     @property
+    def optional(self) -> tuple[str, ...]:
+        """The fields a message leaves out when it has no value for them."""
+        return tuple(name for name, s, _ in self.fields if isinstance(s, _Optional))
+
+    @property
     def schema(self) -> dict:
         return {
             "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -77,7 +90,7 @@ class Topic:
             "description": self.doc,
             "type": "object",
             "properties": {name: {**s, "description": doc} for name, s, doc in self.fields},
-            "required": [name for name, _, _ in self.fields],
+            "required": [name for name, s, _ in self.fields if not isinstance(s, _Optional)],
             "additionalProperties": False,
         }
 
@@ -93,7 +106,7 @@ TOPICS: tuple[Topic, ...] = (
         ("v_commanded", _SPEED, "commanded speed, units per iteration"),
         ("v_used", _SPEED, "speed the step was taken at (1 while slowing down)"),
         ("source", _enum(*_ORIGINS, "reset"), "where P(n+1) came from"),
-        ("margin", _nullable(_NUMBER), "quasi-static stability margin of P(n+1) in cm; null if it has none"),
+        ("margin", _optional(_NUMBER), "quasi-static stability margin of P(n+1) in cm; absent if it has none"),
         ("reward", _NUMBER, "reinforcement given for the step (Eq. 1 or Eq. 5)"),
         ("attempts", _int(0), "attempts made at this step (1 on six legs)"),
         ("falls", _int(0), "falls during the step"),
@@ -107,7 +120,7 @@ TOPICS: tuple[Topic, ...] = (
         ("from", _int(0, 5), "leg-state before the iteration"),
         ("to", _int(0, 5), "leg-state after the iteration"),
         ("v", _SPEED, "speed of the iteration"),
-        ("touchdown", _nullable(_int(1, 5)), "touchdown position t of a landing leg; null otherwise"),
+        ("touchdown", _optional(_int(1, 5)), "touchdown position t of a landing leg; absent otherwise"),
     )),
     Topic(SUPERVISOR, "fggrl.Supervisor", "One transition of the robot-level supervisor machine.", (
         _EPISODE, _STEP, _ATTEMPT,
@@ -117,31 +130,31 @@ TOPICS: tuple[Topic, ...] = (
     )),
     Topic(CANDIDATE, "fggrl.Candidate", "One candidate next state, generated or recalled, and whether it was taken.", (
         _EPISODE, _STEP, _ATTEMPT,
-        ("candidate", _nullable(_STATE), "the candidate state; null when none was drawn"),
+        ("candidate", _optional(_STATE), "the candidate state; absent when none was drawn"),
         ("origin", _enum(*_ORIGINS), "how the candidate was found"),
         ("taken", {"type": "boolean"}, "whether the robot moved to it"),
         ("reason", _STRING, "why it was taken or not"),
-        ("fsg_cycles", _nullable(_int(0)), "free state generation cycles it took; null if not generated"),
-        ("weight", _nullable(_NUMBER), "its selection weight; null if not drawn by weight"),
+        ("fsg_cycles", _optional(_int(0)), "free state generation cycles it took; absent if not generated"),
+        ("weight", _optional(_NUMBER), "its selection weight; absent if not drawn by weight"),
     )),
     Topic(UTILITY, "fggrl.Utility", "One update of the utility table (section 4.1, docs/design.md section 4).", (
         _EPISODE, _STEP,
         ("kind", _enum("evaporate", "initialise", "reward", "remove-transition", "remove-state", "clear-history"),
          "which update"),
-        ("from", _nullable(_STATE), "source state P of the transition or state; null if the update is global"),
-        ("to", _nullable(_STATE), "target state Q of the transition; null if none"),
-        ("before", _nullable(_NUMBER), "utility (or, for remove-state, utility sum) before"),
-        ("after", _nullable(_NUMBER), "utility after"),
-        ("factor", _nullable(_NUMBER), "evaporation factor"),
-        ("reward", _nullable(_NUMBER), "reward distributed"),
-        ("weight", _nullable(_NUMBER), "Eq. (3) weight of this transition's share"),
-        ("reason", _nullable(_STRING), "why, for removals (e.g. fall, below-min-transition)"),
+        ("from", _optional(_STATE), "source state P of the transition or state; absent if the update is global"),
+        ("to", _optional(_STATE), "target state Q of the transition; absent if none"),
+        ("before", _optional(_NUMBER), "utility (or, for remove-state, utility sum) before"),
+        ("after", _optional(_NUMBER), "utility after"),
+        ("factor", _optional(_NUMBER), "evaporation factor"),
+        ("reward", _optional(_NUMBER), "reward distributed"),
+        ("weight", _optional(_NUMBER), "Eq. (3) weight of this transition's share"),
+        ("reason", _optional(_STRING), "why, for removals (e.g. fall, below-min-transition)"),
     )),
     Topic(REWARD, "fggrl.Reward", "The reinforcement of one step.", (
         _EPISODE, _STEP,
         ("reward", _NUMBER, "the reinforcement"),
         ("equation", _enum("eq1", "eq5"), "Eq. (1) six legs, Eq. (5) five legs"),
-        ("margin", _nullable(_NUMBER), "stability margin it was computed from, cm"),
+        ("margin", _optional(_NUMBER), "stability margin it was computed from, cm"),
         ("v_commanded", _SPEED, "commanded speed"),
         ("v_used", _SPEED, "speed used"),
     )),
@@ -149,20 +162,20 @@ TOPICS: tuple[Topic, ...] = (
         _EPISODE, _STEP, _ATTEMPT,
         ("state", _STATE, "P, the state the attempt started from"),
         ("attempted", _STATE, "the state the robot tried to reach"),
-        ("margin", _nullable(_NUMBER), "margin of the attempted state in cm; null if it has no support"),
-        ("stood_up_at", _nullable(_STATE), "state the robot stood up at; null if it was reinitialised"),
+        ("margin", _optional(_NUMBER), "margin of the attempted state in cm; absent if it has no support"),
+        ("stood_up_at", _optional(_STATE), "state the robot stood up at; absent if it was reinitialised"),
     )),
     Topic(SPEED, "fggrl.Speed", "A speed command.", (
         _EPISODE, _STEP,
         ("v_commanded", _SPEED, "the new commanded speed"),
-        ("v_previous", _nullable(_SPEED), "the previous commanded speed; null at the first command"),
+        ("v_previous", _optional(_SPEED), "the previous commanded speed; absent at the first command"),
         ("reason", _STRING, "why (epoch table, user, leg failure...)"),
     )),
     Topic(PHASE, "fggrl.Phase", "One phase of an iteration (touchdown, lift, retract) and its margin.", (
         _EPISODE, _STEP, _ATTEMPT,
         ("phase", _enum("touchdown", "lift", "retract"), "the phase just completed"),
         ("legs", _STATE, "leg-states at the end of the phase"),
-        ("margin", _nullable(_NUMBER), "stability margin at the end of the phase, cm; null if unsupported"),
+        ("margin", _optional(_NUMBER), "stability margin at the end of the phase, cm; absent if unsupported"),
     )),
     Topic(SERIAL, "fggrl.Serial", "Bytes exchanged with a serial device; data is latin-1 text (see serial_text).", (
         ("time_ns", _int(0), "time of the exchange, ns since the Unix epoch"),
@@ -183,10 +196,10 @@ TOPICS: tuple[Topic, ...] = (
     Topic(RUN, "fggrl.Run", "The run's start and end.", (
         ("event", _enum("start", "end", "interrupted", "fault"), "start; normal end; Ctrl-C or signal; error"),
         ("detail", _STRING, "free text: the command, the exit reason or the error"),
-        ("steps", _nullable(_int(0)), "on an end, interrupted or fault event: the /fggrl/step records before it; "
-                                      "null on start"),
-        ("digest", _nullable(_STRING), "with steps: SHA-256 of those records' compact JSON texts, each followed "
-                                       "by a newline, as `sha256:<hex>` (fggrl.log.seal); null on start"),
+        ("steps", _optional(_int(0)), "on an end, interrupted or fault event: the /fggrl/step records before it; "
+                                      "absent on start"),
+        ("digest", _optional(_STRING), "with steps: SHA-256 of those records' compact JSON texts, each followed "
+                                       "by a newline, as `sha256:<hex>` (fggrl.log.seal); absent on start"),
     )),
 )
 
@@ -207,6 +220,10 @@ class ViewTopic:
 
 
 VIEW_TOPICS: tuple[ViewTopic, ...] = (
+    ViewTopic(TF_STATIC, fox.FRAME_TRANSFORMS, "The robot's fixed frames, once, before anything else is drawn (a "
+              "viewer that seeks keeps the last message of each topic before the new time: this one).", (
+        "`body` -> `legN_hip` (N = 1..6): where leg N is mounted on the body, turned to the mount's heading",
+    )),
     ViewTopic(TF, fox.FRAME_TRANSFORMS, "The robot's frames after each phase of each iteration (section 5.1: "
               "touchdown, lift, retract), from the hardware spec's kinematics, in metres.", (
         "`world` -> `body`: the body over the ground (z = standing height), moved forward v units by each "
@@ -238,9 +255,15 @@ SCHEMAS: dict[str, dict] = {t.name: t.schema for t in TOPICS} | {t.name: t.schem
 VIEW: tuple[str, ...] = tuple(t.name for t in VIEW_TOPICS)
 
 # Keys of the "fggrl" metadata record. The writer fills fggrl_version and log_format when the caller does not.
-LOG_FORMAT = "1"
+# Format 2 (since issue 18): one JSON type per field, optional values left out instead of null,
+# message indexes in every chunk, the scene on REP 103 axes with /tf_static. Format 1: the logs before.
+LOG_FORMAT = "2"
+OLD_FORMATS = {"1": "fields typed `[T, \"null\"]` with `null` for no value, no message indexes, the scene on "
+                    "x-lateral, y-forward axes with only the transforms that changed"}
 METADATA_KEYS: dict[str, str] = {
     "fggrl_version": "version of the fggrl package that wrote the log",
+    "upgraded_from": "only in a log rewritten by `fggrl log upgrade`: the format and fggrl version of the original, "
+                     "as `format 1, fggrl 0.1.0`",
     "log_format": "version of this topic list (currently " + LOG_FORMAT + ")",
     "seed": "the run's random seed",
     "command": "the command line of the run",
@@ -250,6 +273,25 @@ METADATA_KEYS: dict[str, str] = {
     "spec.<name>": "TOML text of each spec the run used (e.g. spec.robot, spec.learning, spec.experiment)",
     "spec.machine.<name>": "TOML text of each state machine definition (e.g. spec.machine.leg)",
 }
+
+
+OPTIONAL: dict[str, tuple[str, ...]] = {t.name: t.optional for t in TOPICS if t.optional}
+
+
+def as_logged(topic: str, message: dict) -> dict:
+    """``message`` as a log holds it: each optional field whose value is None left out."""
+    fields = OPTIONAL.get(topic)
+    if fields is None or not any(message.get(k, 0) is None for k in fields):
+        return message
+    return {k: v for k, v in message.items() if v is not None or k not in fields}
+
+
+def as_read(topic: str, message: dict) -> dict:
+    """``message`` as read from a log, with each optional field it leaves out set to None."""
+    fields = OPTIONAL.get(topic)
+    if fields is None or all(k in message for k in fields):
+        return message
+    return {**message, **{k: None for k in fields if k not in message}}
 
 
 def serial_text(data: bytes) -> str:

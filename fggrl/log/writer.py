@@ -7,8 +7,13 @@ readable file holding every event older than about ``flush_interval``. ``close()
 ``with`` block, or interpreter exit) writes the summary and footer that make the file complete.
 Leaving the ``with`` block on an exception also logs a /fggrl/run "interrupted" or "fault" event,
 unless the caller logged the run's end already. Every /fggrl/run event gets its ``steps`` and ``digest``
-here, unless the caller gave them: null on a start, the seal (fggrl.log.seal) of the /fggrl/step records
-written so far on an end, interrupted or fault event.
+here, unless the caller gave them: none on a start, the seal (fggrl.log.seal) of the /fggrl/step records
+written so far on an end, interrupted or fault event. An optional field whose value is None is left out
+(fggrl.log.topics.as_logged): a log holds no null.
+
+The file has the mcap library's default indexes (a message index in every chunk, and the summary:
+schemas, channels, chunk, attachment and metadata indexes, statistics), which Foxglove's file sources
+need, and CRCs of every chunk and of the data section.
 """
 
 from __future__ import annotations
@@ -20,12 +25,12 @@ import threading
 import time
 from pathlib import Path
 
-from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from fggrl import __version__
 from fggrl.log.errors import LogError
 from fggrl.log.seal import Seal
-from fggrl.log.topics import LOG_FORMAT, RUN, SCHEMAS, STEP
+from fggrl.log.topics import LOG_FORMAT, OPTIONAL, RUN, SCHEMAS, STEP, as_logged
 from fggrl.log.validate import problems
 
 PROFILE = "fggrl"
@@ -34,9 +39,6 @@ MESSAGE_ENCODING = "json"
 SCHEMA_ENCODING = "jsonschema"
 FLUSH_INTERVAL = 0.5  # s: the most a killed run loses
 CHUNK_SIZE = 64 * 1024  # bytes of uncompressed messages per chunk, at most (plus one message)
-# No message indexes: readers (ours, the mcap tools) decode whole chunks anyway, and indexes
-# would cost 16 uncompressed bytes per message, more than a compressed message itself.
-_INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
 
 
 def _plain(value):
@@ -81,7 +83,7 @@ class LogWriter:
         self._error: str | None = None
         self._pid = os.getpid()
         self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
-                            index_types=_INDEXES, enable_data_crcs=True)
+                            enable_data_crcs=True)  # the library's default indexes: IndexType.ALL
         meta = {"fggrl_version": __version__, "log_format": LOG_FORMAT, **metadata}
         try:
             self._guard(lambda: (self._mcap.start(profile, f"fggrl/{__version__} {LIBRARY_IDENTIFIER}"),
@@ -131,6 +133,8 @@ class LogWriter:
             raise LogError(f"bad {topic} message: a message is a dict, not {type(message).__name__}")
         if topic == RUN:
             message = self._sealed(message)
+        if not encoded and topic in OPTIONAL:
+            message = as_logged(topic, message)
         if self._validate:
             found = problems(self._schemas[topic], json.loads(message) if encoded else message)
             if found:
