@@ -23,7 +23,7 @@ from fggrl.runtime.recorder import Recorder, open_log, run_event
 from fggrl.runtime.runner import run_episode
 from fggrl.runtime.supervisor import load_machines
 from fggrl.view import scene_builder
-from fggrl.view.scene import SceneBuilder
+from fggrl.view.frames import from_paper_table
 
 foxglove_messages = pytest.importorskip("foxglove.messages")
 
@@ -78,7 +78,7 @@ def test_enums_have_foxglove_values():
     kinds = foxglove_messages.LinePrimitiveLineType
     assert fox.LINE_TYPES == {"LINE_STRIP": int(kinds.LineStrip.value), "LINE_LOOP": int(kinds.LineLoop.value),
                               "LINE_LIST": int(kinds.LineList.value)}
-    assert set(T.VIEW) == {T.TF, T.SCENE, T.EVENTS} and all(T.SCHEMAS[t]["title"].startswith("foxglove.")
+    assert set(T.VIEW) == {T.TF_STATIC, T.TF, T.SCENE, T.EVENTS} and all(T.SCHEMAS[t]["title"].startswith("foxglove.")
                                                            for t in T.VIEW)
 
 
@@ -156,6 +156,7 @@ def _in_time_order(run_log):
     """The phases, falls and the transforms of /tf, each transform at its own time (a simulated run's /tf
     comes at the end of its step, holding every phase of the step)."""
     events = [(ns, 0, topic, m) for topic, ns, m in run_log.messages if topic in (T.PHASE, T.FALL)]
+    events += [(0, 1, T.TF, m) for m in run_log.of(T.TF_STATIC)]
     events += [(t["timestamp"]["sec"] * 10**9 + t["timestamp"]["nsec"], 1, T.TF, {"transforms": [t]})
                for m in run_log.of(T.TF) for t in m["transforms"]]
     events.sort(key=lambda e: e[:2])  # at one time: the phase, then its transforms
@@ -182,17 +183,18 @@ def test_feet_stand_where_the_hardware_spec_puts_them_and_stay_put_while_the_bod
         feet = {n: frames.in_world(f"leg{n}_foot") for n in range(1, 7)}
         for n, s in enumerate(phase["legs"], start=1):
             got = [(f - b) * 100 for f, b in zip(feet[n], body)]
-            assert got == pytest.approx(foot_target(robot, hw, n, s), abs=0.05), (n, s)  # cm
+            assert got == pytest.approx(from_paper_table(foot_target(robot, hw, n, s)), abs=0.05), (n, s)  # cm
             if s != RETURN:
                 assert feet[n][2] == pytest.approx(0, abs=5e-4)  # on the ground
         if before is not None:  # a foot that supports before and after a retraction of v units has not moved
-            legs, prev_feet, prev_y = before
-            v = round((body[1] - prev_y) / unit)
+            legs, prev_feet, prev_x = before
+            v = round((body[0] - prev_x) / unit)  # forward is +x (REP 103)
+            assert body[1] == pytest.approx(0)
             for n in range(1, 7):
                 if legs[n - 1] != RETURN and phase["legs"][n - 1] - legs[n - 1] == v:
                     assert feet[n][:2] == pytest.approx(prev_feet[n][:2], abs=5e-4)
                     held += 1
-        before = (phase["legs"], feet, body[1])
+        before = (phase["legs"], feet, body[0])
         checked += 1
     assert checked >= 500 and held >= 300
 
@@ -204,10 +206,13 @@ def test_the_scene_shows_the_supporting_feet_and_the_margin_of_each_iteration(ru
         if topic == T.PHASE:
             last_phase = m
         elif topic == T.SCENE:
-            robot_entity = next(e for e in m["entities"] if e["id"] == "robot")
-            assert robot_entity["frame_id"] == "body" and robot_entity["frame_locked"]
-            text = robot_entity["texts"][0]["text"]
-            legs, margin = last_phase["legs"], last_phase["margin"]
+            by_id = {e["id"]: e for e in m["entities"]}
+            robot_entity, said = by_id["legs"], by_id["margin"]
+            assert all(e["frame_id"] == "body" and e["frame_locked"] for e in (robot_entity, said, by_id["body"]))
+            text = said["texts"][0]["text"]
+            legs, margin = last_phase["legs"], last_phase.get("margin")
+            assert len(robot_entity["spheres"]) == 6 and [t["text"] for t in robot_entity["texts"]] == \
+                [str(k) for k in range(1, 7)]  # a ball at each foot, each leg's number
             if text != "fallen":
                 assert text == ("no support" if margin is None else f"margin {margin:.2f} cm")
             deficient = setup.experiment.epoch_at(last_phase["step"]).deficient_legs
@@ -239,8 +244,8 @@ def test_events_say_what_the_supervisor_did(run_log, setup):
     assert names["epoch"] == len(setup.experiment.epochs)
     assert names["speed"] == len(list(run_log.of(T.SPEED)))
     assert names["fall"] == len(falls)
-    assert names["retry"] == sum(f["stood_up_at"] is not None for f in falls)
-    assert names["reset"] == sum(f["stood_up_at"] is None for f in falls)
+    assert names["retry"] == sum("stood_up_at" in f for f in falls)  # optional: left out when there is none
+    assert names["reset"] == sum("stood_up_at" not in f for f in falls)
     assert names["give-up"] == sum(s["source"] == "reset" for s in run_log.of(T.STEP))
     assert names["slowdown"] >= 2 and names["cycle"] >= 1
     levels = {m["name"]: m["level"] for m in lines}
@@ -256,24 +261,54 @@ def test_a_robot_the_hardware_cannot_reach_is_drawn_with_straight_legs(setup):
     builder = scene_builder(setup, short)
     out = builder(T.PHASE, {"episode": 0, "step": 1, "attempt": 1, "phase": "retract", "legs": [1, 2, 3, 4, 5, 0],
                             "margin": 5.0}, 10**9)
-    assert out == []  # a simulated run's scene goes out with the step's record, or the run's end
+    assert [t for t, _ in out] == [T.TF_STATIC]  # the fixed frames first; a simulated run's scene goes out with
+    # the step's record, or the run's end
     out = builder(T.RUN, {"event": "end", "detail": "test"}, 10**9 + 1)
     tf = next(m for t, m in out if t == T.TF)
     children = {t["child_frame_id"]: t["parent_frame_id"] for t in json.loads(tf)["transforms"]}
-    assert children["leg1_foot"] == "leg1_coxa" and "leg1_femur" not in children
+    assert children["leg1_foot"] == "leg1_coxa" and children["leg1_coxa"] == "leg1_hip" and "leg1_femur" not in children
 
 
-def test_the_whole_robot_is_sent_again_every_so_many_steps(run_log):
-    with_body = sorted({ns // 10**9 for t, ns, m in run_log.messages
-                        if t == T.SCENE and any(e["id"] == "body" for e in m["entities"])})
-    assert with_body[0] == 1 and all(b - a == SceneBuilder.REFRESH_STEPS for a, b in zip(with_body, with_body[1:]))
-    assert len(with_body) == 500 // SceneBuilder.REFRESH_STEPS
-    for step in with_body:  # with every frame
-        frames = {tr["child_frame_id"] for t, ns, m in run_log.messages if t == T.TF and ns // 10**9 == step
-                  for tr in m["transforms"]}
-        assert len(frames) == 1 + 6 * 4
-    doc = " ".join(next(t for t in T.VIEW_TOPICS if t.name == T.TF).contents)
-    assert f"every {SceneBuilder.REFRESH_STEPS} steps" in doc
+def test_the_last_message_of_each_scene_topic_before_any_time_holds_the_whole_robot(run_log):
+    """Seek-safe: a viewer that seeks shows each topic's last message before the new time."""
+    static = list(run_log.of(T.TF_STATIC))
+    first = next(t for t, _, _ in run_log.messages if t in T.VIEW)
+    assert first == T.TF_STATIC and len(static) == 1
+    assert {t["child_frame_id"]: t["parent_frame_id"] for t in static[0]["transforms"]} == \
+        {f"leg{n}_hip": "body" for n in range(1, 7)}
+    moving = {"body"} | {f"leg{n}_{j}" for n in range(1, 7) for j in ("coxa", "femur", "tibia", "foot")}
+    tfs, scenes = list(run_log.of(T.TF)), list(run_log.of(T.SCENE))
+    assert len(tfs) >= 500 and len(scenes) >= 500
+    assert all({t["child_frame_id"] for t in m["transforms"]} == moving for m in tfs)
+    assert all({"body", "legs", "margin"} <= {e["id"] for e in m["entities"]} for m in scenes)
+
+
+def test_transforms_hold_the_robot_still_between_steps(run_log):
+    """Each /tf message first holds every frame as the previous message left it, 1 ns before its first phase,
+    so that a viewer interpolating between stamps does not glide from one step's pose to the next."""
+    last: dict[str, dict] = {}
+    for m in run_log.of(T.TF):
+        stamps = [t["timestamp"]["sec"] * 10**9 + t["timestamp"]["nsec"] for t in m["transforms"]]
+        if last:
+            held = [t for t, ns in zip(m["transforms"], stamps) if ns == stamps[0]]
+            assert stamps[0] < min(stamps[len(held):], default=stamps[0] + 1)
+            assert {t["child_frame_id"]: (t["translation"], t["rotation"]) for t in held} == \
+                {c: (t["translation"], t["rotation"]) for c, t in last.items()}
+        for t in m["transforms"]:
+            last[t["child_frame_id"]] = t
+
+
+def test_world_and_body_are_rep_103_x_forward_y_left_z_up(run_log):
+    hw = load_hardware()
+    hips = {t["child_frame_id"]: t["translation"] for t in next(run_log.of(T.TF_STATIC))["transforms"]}
+    left, right = [lg for lg in hw.legs if lg.mount[0] < 0], [lg for lg in hw.legs if lg.mount[0] > 0]
+    assert left and right  # the hardware spec (the paper's table frame) puts the left legs at -x
+    assert all(hips[f"leg{lg.number}_hip"]["y"] > 0 for lg in left)  # REP 103: left is +y
+    assert all(hips[f"leg{lg.number}_hip"]["y"] < 0 for lg in right)
+    front = max(hw.legs, key=lambda lg: lg.mount[1])  # the paper's y is forward
+    assert hips[f"leg{front.number}_hip"]["x"] == pytest.approx(front.mount[1] / 100)
+    bodies = [t["translation"] for m in run_log.of(T.TF) for t in m["transforms"] if t["child_frame_id"] == "body"]
+    assert bodies[-1]["x"] > 1 and all(b["y"] == 0 and b["z"] > 0 for b in bodies)  # walked forward along +x
 
 
 # --- clocks -----------------------------------------------------------------------------------------
@@ -317,7 +352,10 @@ def test_the_shipped_layout_shows_topics_and_fields_the_log_has():
     kinds = {p.split("!")[0] for p in panels}
     assert kinds == {"3D", "Plot", "StateTransitions", "RosOut"}
     three_d = next(c for p, c in layout["configById"].items() if p.startswith("3D!"))
-    assert set(three_d["topics"]) == {T.TF, T.SCENE} and three_d["followTf"] == "body"
+    axis = 0.2 * three_d["scene"]["transforms"]["axisScale"]  # Foxglove's axis is 0.2 m long at scale 1
+    assert axis <= load_hardware().legs[0].tibia_cm / 100  # axes no longer than a leg's tibia
+    assert 2 * axis < three_d["cameraState"]["distance"] / 10  # and small in the camera's view
+    assert set(three_d["topics"]) == {T.TF_STATIC, T.TF, T.SCENE} and three_d["followTf"] == "body"
     log_panel = next(c for p, c in layout["configById"].items() if p.startswith("RosOut!"))
     assert log_panel["topicToRender"] == T.EVENTS
     paths = [path["value"] for c in layout["configById"].values() for path in c.get("paths", [])]

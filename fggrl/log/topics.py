@@ -224,23 +224,28 @@ VIEW_TOPICS: tuple[ViewTopic, ...] = (
               "viewer that seeks keeps the last message of each topic before the new time: this one).", (
         "`body` -> `legN_hip` (N = 1..6): where leg N is mounted on the body, turned to the mount's heading",
     )),
-    ViewTopic(TF, fox.FRAME_TRANSFORMS, "The robot's frames after each phase of each iteration (section 5.1: "
-              "touchdown, lift, retract), from the hardware spec's kinematics, in metres.", (
-        "`world` -> `body`: the body over the ground (z = standing height), moved forward v units by each "
-        "retraction; lowered and tilted after a fall",
-        "`body` -> `legN_coxa` (N = 1..6): the hip, turned by the mount's yaw plus the coxa angle",
-        "`legN_coxa` -> `legN_femur` -> `legN_tibia` -> `legN_foot`: the femur and tibia pitch, the foot",
-        "a transform is sent when it changes, stamped with the time of its phase; every 50 steps all of them",
+    ViewTopic(TF, fox.FRAME_TRANSFORMS, "The robot's moving frames after each phase of each iteration (section 5.1: "
+              "touchdown, lift, retract), from the hardware spec's kinematics, in metres; axes x forward, y left, "
+              "z up (REP 103).", (
+        "`world` -> `body`: the body over the ground (z = standing height), moved forward (+x) v units by each "
+        "retraction; lowered and tilted about x after a fall",
+        "`legN_hip` -> `legN_coxa` (N = 1..6): turned by the coxa angle; `legN_coxa` -> `legN_femur` -> "
+        "`legN_tibia` -> `legN_foot`: the femur and tibia pitch, the foot",
+        "every message holds every moving frame: first as the previous message left them, stamped 1 ns before the "
+        "message's first phase (so a viewer that interpolates holds the robot still between steps), then the "
+        "frames each phase changed, stamped with the phase's time",
         "a simulated run sends one message per step, logged with the step's /fggrl/step record, holding every "
         "phase of every attempt of the step; a robot in real time one per phase",
     )),
     ViewTopic(SCENE, fox.SCENE_UPDATE, "What the 3D panel draws, in metres: for a simulated run once per step, "
               "with its /fggrl/step record (the robot as the step leaves it); for a robot in real time after each "
-              "phase and each fall.", (
-        "entity `robot` (frame `body`): the legs as lines from hip to foot (green supporting, blue lifted, grey "
-        "deficient), the support polygon on the ground through the supporting feet, the centre of gravity (a "
-        "sphere) and the margin as text, green when stable and red below the minimum margin or after a fall",
-        "entity `body` (frame `body`): the body, a plate joining the hips; sent every 50 steps",
+              "phase and each fall. Every message draws the whole robot.", (
+        "entity `body` (frame `body`): the body, a plate joining the hips",
+        "entity `legs` (frame `body`): the legs as lines from hip to foot (green supporting, blue lifted, grey "
+        "deficient), a ball at each foot, each leg's number above its hip, and the support polygon on the "
+        "ground through the supporting feet",
+        "entity `margin` (frame `body`): the centre of gravity (a ball) and the margin as text, green when stable "
+        "and red below the minimum margin or after a fall",
         "entity `fall-K` (frame `world`), the K-th fall: a red square on the ground where the body fell",
     )),
     ViewTopic(EVENTS, fox.LOG, "One line per supervisor event worth reading, for Foxglove's Log panel.", (

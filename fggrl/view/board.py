@@ -15,7 +15,7 @@ import time
 from fggrl.log import topics as T
 from fggrl.view import messages as M
 from fggrl.view.frames import RobotFrames
-from fggrl.view.scene import body_entity, body_transform, robot_entity
+from fggrl.view.scene import body_transform, robot_entity
 
 RATE_HZ = 10
 
@@ -47,7 +47,9 @@ class BoardView:
         pulses = board.pulses()
         fallen = board.state()["fallen"]
         ground = -self.frames.hw.standing_height_cm + self.frames.hw.virtual.ground_tolerance_cm
-        legs, transforms = [], [body_transform(ns, self.frames, 0.0, fallen)]
+        legs = []
+        transforms = [body_transform(ns, self.frames, 0.0, fallen)] + [M.transform(ns, *link)
+                                                                        for link in self.frames.static_links]
         for lh in self.frames.hw.legs:
             p = [pulses.get(servo.channel) for servo in lh.servos]
             if not all(p):
@@ -58,5 +60,5 @@ class BoardView:
             legs.append((pose, kind))
             transforms += [M.transform(ns, *link) for link in pose.links]
         margin = board.body.margin(pulses)
-        entities = [robot_entity(ns, self.frames, legs, margin, fallen), body_entity(ns, self.frames)]
+        entities = robot_entity(ns, self.frames, legs, margin, fallen)  # the body plate, legs and margin
         return [(T.TF, {"transforms": transforms}), (T.SCENE, {"deletions": [], "entities": entities})]
