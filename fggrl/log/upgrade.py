@@ -7,7 +7,8 @@ added) and the attachments, and draws the 3D scene again from the events, as ``f
 (seek-safe, REP 103 axes), when the original had one; the scene's kinematics are those of the shipped
 hardware spec, since a log does not store one. A run's end event is sealed again over the rewritten step
 records when its seal held the original ones; a seal that did not hold is kept, so that ``check`` still
-fails a log that was tampered with before it was upgraded. OUT is written to a temporary file beside it
+fails a log that was tampered with before it was upgraded. A log cut (or damaged) before its end gets a
+``fault`` end event saying so, after the events it held. OUT is written to a temporary file beside it
 and renamed into place; it is never IN, also through a link.
 """
 
@@ -104,6 +105,7 @@ def _rewrite(log, path: Path, found: str, had_scene: bool) -> Upgraded:
     scene = _scene_of(log) if had_scene else None
     seal = Seal()  # of the original step records, as they were written
     written = drawn = 0
+    last = None  # the last event written: (topic, ns, message)
     resealed = False
     with LogWriter(path, metadata=meta, chunk_size=RUN_CHUNK_SIZE) as w:
         for a in log.attachments.values():
@@ -125,6 +127,13 @@ def _rewrite(log, path: Path, found: str, had_scene: bool) -> Upgraded:
                 for view_topic, view_message in scene(topic, m, ns):
                     w.write(view_topic, view_message, ns)
                     drawn += 1
+            last = (topic, ns, m)
+        if log.recovered and not (last and last[0] == RUN and last[2].get("event") != "start"):
+            # the original was cut (or damaged) before its end: say so where check and replay look, sealed
+            # over the steps it held (the scene is not drawn after a run's end)
+            w.write(RUN, {"event": "fault", "detail": f"fggrl log upgrade: the original log ends early: "
+                                                      f"{log.recovered}"}, last[1] + 1 if last else 0)
+            resealed = True
     return Upgraded(path, found, written, drawn, resealed, log.recovered)
 
 
