@@ -156,3 +156,42 @@ def test_upgrade_refuses_a_current_log_and_keeps_what_a_cut_one_holds(old_log, s
     assert code == 0 and "all rules hold" in out
     end = [m for t, _, m in kept.messages if t == T.RUN][-1]
     assert end["event"] == "fault" and "ends early" in end["detail"]  # the upgrade says the original was cut
+
+
+def without_indexes(src, dst):
+    """``src`` rewritten as another tool might: the same records, no message indexes, no summary."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, IndexType, Writer
+
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        reader = make_reader(f)
+        header = reader.get_header()
+        w = Writer(out, index_types=IndexType.NONE, compression=CompressionType.LZ4, repeat_channels=False,
+                   repeat_schemas=False, use_statistics=False, use_summary_offsets=False)
+        w.start(header.profile, "another tool")
+        for record in reader.iter_metadata():
+            w.add_metadata(record.name, record.metadata)
+        for a in reader.iter_attachments():
+            w.add_attachment(a.log_time, a.create_time, a.name, a.media_type, a.data)
+        schemas, channels = {}, {}
+        for schema, channel, message in reader.iter_messages(log_time_order=False):
+            if schema.id not in schemas:
+                schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = w.register_channel(channel.topic, channel.message_encoding,
+                                                          schemas[schema.id])
+            w.add_message(channels[channel.id], message.log_time, message.data, message.publish_time,
+                          message.sequence)
+        w.finish()
+    return dst
+
+
+def test_check_and_replay_read_a_log_another_tool_wrote_without_indexes(short_log, tmp_path, capsys):
+    bare = without_indexes(short_log, tmp_path / "bare.mcap")
+    with open(bare, "rb") as f:
+        summary = make_reader(f).get_summary()
+        assert summary is None or not any(c.message_index_offsets for c in summary.chunk_indexes)
+    code, out, _ = run(capsys, "check", str(bare))
+    assert code == 0 and "all rules hold" in out
+    code, out, _ = run(capsys, "replay", str(bare))
+    assert code == 0 and "replay identical" in out

@@ -121,12 +121,15 @@ def _rewrite(log, path: Path, found: str, had_scene: bool) -> Upgraded:
                 resealed = True
             elif topic == RUN and m.get("event") == "start":
                 m = {k: v for k, v in m.items() if k not in ("steps", "digest")}
+            drawing = scene(topic, m, ns) if scene is not None else []
+            closing = topic == RUN and m.get("event") != "start"  # a run's end is its log's last event
+            for view_topic, view_message in drawing if closing else ():
+                w.write(view_topic, view_message, ns)
             w.write(topic, as_logged(topic, m), ns)
+            for view_topic, view_message in () if closing else drawing:
+                w.write(view_topic, view_message, ns)
             written += 1
-            if scene is not None:
-                for view_topic, view_message in scene(topic, m, ns):
-                    w.write(view_topic, view_message, ns)
-                    drawn += 1
+            drawn += len(drawing)
             last = (topic, ns, m)
         if log.recovered and not (last and last[0] == RUN and last[2].get("event") != "start"):
             # the original was cut (or damaged) before its end: say so where check and replay look, sealed
