@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 
 from fggrl.log import LogWriter, read_log
-from fggrl.log.topics import CANDIDATE, LEG, PHASE, REWARD, SERIAL, STEP, SUPERVISOR, UTILITY, serial_text
+from fggrl.log.topics import (CANDIDATE, LEG, PHASE, REWARD, SERIAL, STEP, SUPERVISOR, UTILITY, as_logged,
+                              serial_text)
 from fggrl.log.writer import CHUNK_SIZE
 
 
@@ -137,11 +138,12 @@ def main() -> int:
     msgs = run_messages(n)
     enc = json.JSONEncoder(separators=(",", ":")).encode
     t0 = time.perf_counter()
-    for _, m in msgs:
-        enc(m)
+    for t, m in msgs:
+        enc(as_logged(t, m))
     json_us = (time.perf_counter() - t0) / n * 1e6
-    print(f"{n} messages; JSON encoding alone {json_us:.2f} us/message, "
-          f"{sum(len(enc(m)) for _, m in msgs) / n:.0f} bytes/message uncompressed")
+    print(f"{n} messages; JSON encoding alone (optional values left out) {json_us:.2f} us/message, "
+          f"{sum(len(enc(as_logged(t, m))) for t, m in msgs) / n:.0f} bytes/message uncompressed; B/msg below "
+          "includes the message indexes (16 bytes a message, uncompressed)")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.mcap"
         print(f"{'chunk':>8} {'write s':>8} {'msg/s':>9} {'us/msg':>7} {'B/msg':>6} {'read s':>7} {'read msg/s':>10}")

@@ -285,9 +285,9 @@ OPTIONAL: dict[str, tuple[str, ...]] = {t.name: t.optional for t in TOPICS if t.
 
 def as_logged(topic: str, message: dict) -> dict:
     """``message`` as a log holds it: each optional field whose value is None left out."""
-    fields = OPTIONAL.get(topic)
-    if fields is None or not any(message.get(k, 0) is None for k in fields):
+    if None not in message.values():  # most messages: one pass in C
         return message
+    fields = OPTIONAL.get(topic, ())
     return {k: v for k, v in message.items() if v is not None or k not in fields}
 
 

@@ -69,6 +69,7 @@ class SceneBuilder:
         self.falls = 0
         self._static_sent = False
         self._sent: dict[str, str] = {}  # child frame -> the transform tail last sent
+        self._sent_legs: tuple[int, ...] | None = None  # the leg-states whose transforms were last sent
         self._pending: list[str] = []  # transforms of the phases not sent yet
         self._due: tuple[int, object] | None = None  # (step, margin) of the robot to draw at the step's end
         self._markers: list[dict] = []  # falls of this step, not sent yet
@@ -115,23 +116,29 @@ class SceneBuilder:
 
     # --- drawing ---------------------------------------------------------------------------------
 
-    def _links(self):
-        """(child frame, transform tail) of every moving frame of the robot as it stands now."""
-        yield "body", self._body(round(self.x, M.DIGITS), self.fallen)
-        for n, s in enumerate(self.legs, start=1):
-            yield from self.frames.leg_pose(n, s).tails
-
     def _body_tail(self, x: float, fallen: bool) -> str:
         return M.tail(body_transform(0, self.frames, x, fallen))
 
     def _stamp(self, ns: int) -> None:
         """Queue the transforms that changed at time ``ns``; a new message first holds the robot as it was."""
-        if not self._pending and self._sent:
-            self._pending += [M.stamped(ns - 1, rest) for rest in self._sent.values()]
-        for child, rest in self._links():
-            if self._sent.get(child) != rest:
-                self._sent[child] = rest
-                self._pending.append(M.stamped(ns, rest))
+        sent, pending = self._sent, self._pending
+        if not pending and sent:
+            held = M.stamped(ns - 1, "")
+            pending += [held + rest for rest in sent.values()]
+        now = M.stamped(ns, "")
+        body = self._body(round(self.x, M.DIGITS), self.fallen)
+        if sent.get("body") != body:
+            sent["body"] = body
+            pending.append(now + body)
+        legs, before = self.legs, self._sent_legs
+        for n, s in enumerate(legs, start=1):
+            if before is not None and before[n - 1] == s:
+                continue  # the same leg-state: the same transforms
+            for child, rest in self.frames.leg_pose(n, s).tails:
+                if sent.get(child) != rest:
+                    sent[child] = rest
+                    pending.append(now + rest)
+        self._sent_legs = legs
 
     def _send(self, ns: int, step: int, margin) -> list[tuple[str, Encoded]]:
         deficient = self.deficient_at(step)
