@@ -68,7 +68,7 @@ def test_parquet_has_the_csv_columns_and_states_as_lists(log_path, tmp_path):
     folder = tmp_path / "all"
     assert main(["log", "export", str(log_path), "--all", "--format", "parquet", "--out", str(folder)]) == 0
     scene = pq.read_table(folder / "fggrl_scene.parquet").to_pylist()
-    assert json.loads(scene[0]["entities"])[0]["id"] == "robot"  # nested values as JSON text
+    assert {e["id"] for e in json.loads(scene[0]["entities"])} >= {"body", "legs"}  # nested values as JSON text
 
 
 def test_parquet_without_pyarrow_is_one_line(log_path, tmp_path, capsys, monkeypatch):

@@ -103,7 +103,7 @@ def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_pat
     assert done.get("ok"), done.get("error")
     assert sub == 7 and ns > 0
     jsonschema.validate(message, T.SCHEMAS[T.SCENE])
-    assert any(e["id"] == "robot" for e in message["entities"])
+    assert any(e["id"] == "legs" for e in message["entities"])
     log = read_log(tmp_path / "run.mcap")
     assert log.complete and (T.SCENE, ns, message) in log.messages  # the same message as in the log
 
@@ -192,16 +192,17 @@ def test_the_virtual_robot_is_drawn_from_its_servos(robot, hw):
     board = VirtualSSC32(robot, hw, disabled_legs=[6], clock=lambda: now[0])
     view = BoardView(board, None, RobotFrames(robot, hw))
     tf, scene = (m for _, m in view.frame(1))
-    assert [t["child_frame_id"] for t in tf["transforms"]] == ["body"]  # servos off: no leg, fallen
-    assert scene["entities"][0]["texts"][0]["text"] == "fallen"
+    assert [t["child_frame_id"] for t in tf["transforms"]] == ["body"] + [f"leg{n}_hip" for n in range(1, 7)]
+    by_id = {e["id"]: e for e in scene["entities"]}  # servos off: no leg drawn, fallen
+    assert by_id["legs"]["lines"] == [] and by_id["margin"]["texts"][0]["text"] == "fallen"
     legs = (3, 0, 3, 0, 3, 2)
     board.feed(group_move(pose_pulses(hw, state_feet(robot, hw, legs)), time_ms=100))
     now[0] = 5.0
     tf, scene = (m for _, m in view.frame(2))
     jsonschema.validate(tf, T.SCHEMAS[T.TF])
     jsonschema.validate(scene, T.SCHEMAS[T.SCENE])
-    assert len(tf["transforms"]) == 1 + 6 * 4
-    colours = [ln["color"] for ln in scene["entities"][0]["lines"][:6]]
+    assert len(tf["transforms"]) == 1 + 6 + 6 * 4  # the body, the hips (fixed) and each leg's moving frames
+    colours = [ln["color"] for ln in next(e for e in scene["entities"] if e["id"] == "legs")["lines"][:6]]
     from fggrl.view.scene import COLOURS
 
     assert colours == [COLOURS[k] for k in ("supporting", "lifted", "supporting", "lifted", "supporting",
@@ -230,7 +231,7 @@ def test_virtual_robot_live_serves_its_scene(tmp_path):
 
         _, _, scene = asyncio.run(client())
         jsonschema.validate(scene, T.SCHEMAS[T.SCENE])
-        assert {e["id"] for e in scene["entities"]} == {"robot", "body"}
+        assert {e["id"] for e in scene["entities"]} == {"body", "legs", "margin"}
     finally:
         proc.terminate()
         proc.wait(10)
@@ -283,7 +284,7 @@ def test_robot_study_live_shows_each_episode_and_its_scene():
     assert "error" not in done, done.get("error")
     assert len(done["study"].episodes) == 1
     jsonschema.validate(got[1], T.SCHEMAS[T.SCENE])
-    assert any(e["id"] == "robot" for e in got[1]["entities"])
+    assert any(e["id"] == "legs" for e in got[1]["entities"])
     jsonschema.validate(got[2], T.SCHEMAS[T.STEP])
     assert got[2]["episode"] == 0
 

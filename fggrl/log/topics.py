@@ -285,10 +285,14 @@ OPTIONAL: dict[str, tuple[str, ...]] = {t.name: t.optional for t in TOPICS if t.
 
 def as_logged(topic: str, message: dict) -> dict:
     """``message`` as a log holds it: each optional field whose value is None left out."""
-    if None not in message.values():  # most messages: one pass in C
+    fields = OPTIONAL.get(topic)
+    if fields is None:
         return message
-    fields = OPTIONAL.get(topic, ())
-    return {k: v for k, v in message.items() if v is not None or k not in fields}
+    get = message.get
+    for k in fields:
+        if k in message and get(k) is None:
+            return {k: v for k, v in message.items() if v is not None or k not in fields}
+    return message
 
 
 def as_read(topic: str, message: dict) -> dict:
