@@ -195,3 +195,19 @@ def test_check_and_replay_read_a_log_another_tool_wrote_without_indexes(short_lo
     assert code == 0 and "all rules hold" in out
     code, out, _ = run(capsys, "replay", str(bare))
     assert code == 0 and "replay identical" in out
+
+
+def test_upgrade_refuses_a_log_another_program_wrote_in_one_line(tmp_path, capsys):
+    from mcap.writer import Writer
+
+    other = tmp_path / "other.mcap"
+    with open(other, "wb") as f:
+        w = Writer(f)
+        w.start("ros2", "rosbag2")
+        w.add_message(w.register_channel("/chatter", "cdr", w.register_schema("std_msgs/String", "ros2msg", b"")),
+                      1, b"\x00", 1)
+        w.finish()
+    for src in (other, tmp_path / "missing.mcap"):
+        code, _, err = run(capsys, "log", "upgrade", str(src), str(tmp_path / "new.mcap"))
+        assert code == 2 and len(err.strip().splitlines()) == 1 and str(src) in err
+    assert not (tmp_path / "new.mcap").exists()

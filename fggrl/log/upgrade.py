@@ -63,9 +63,14 @@ def upgrade(src, dst) -> Upgraded:
 
     src, dst = Path(src), Path(dst)
     _refuse_same(src, dst)
-    survey = stream_log(src, topics=())  # the channels and completeness, nothing decoded
-    for _ in survey.messages:
-        pass
+    try:
+        survey = stream_log(src, topics=())  # the channels and completeness, nothing decoded
+        for _ in survey.messages:
+            pass
+    except LogFormatError:
+        raise
+    except LogError as e:  # missing, not MCAP, another program's, no fggrl metadata: the user's input
+        raise LogFormatError(f"cannot upgrade: {e}") from None
     found = log_format(survey.metadata)
     if found == LOG_FORMAT:
         raise LogFormatError(f"{src} is already a format-{LOG_FORMAT} log: nothing to upgrade")

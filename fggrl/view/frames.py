@@ -8,7 +8,8 @@ along the mount's heading; on /tf_static) -> ``legN_coxa`` (turned by the coxa a
 ``legN_foot``. A leg-state's foot target is fggrl.hardware.poses.foot_target; its joint angles are the
 inverse kinematics of that target.
 
-The hardware spec and the paper's tables put x to the right, y forward (the paper's Fig. 1);
+The paper's table coordinates (section 2, Fig. 3 and Theorem 1: y forward along the centre line),
+as fggrl.model.geometry and the hardware spec use them, put x to the right and y forward;
 ``from_paper_table`` is the one place where those coordinates become REP 103's.
 
 When a leg cannot reach a target (a robot spec the hardware spec was not made for), that leg is
@@ -31,8 +32,9 @@ CM = 0.01  # metres per cm
 
 
 # --- the paper's table coordinates -> REP 103 -------------------------------------------------------
-# The paper's table frame (Fig. 1, and the hardware spec): x to the right, y forward, z up. REP 103:
-# x forward, y left, z up. The same turn of -90 degrees about z, for points and for headings.
+# The paper's table frame (section 2, Fig. 3; fggrl.model.geometry, the hardware spec): x to the right,
+# y forward, z up. REP 103: x forward, y left, z up. The same turn of -90 degrees about z, for points
+# and for headings.
 PAPER_TABLE_TURN = -math.pi / 2
 
 
