@@ -1,4 +1,5 @@
-"""The 3D scene of a log (/tf, /fggrl/scene, /fggrl/events): Foxglove's schemas, the robot's geometry, the events."""
+"""The 3D scene of a log (/tf_static, /tf, /fggrl/scene, /fggrl/events): Foxglove's schemas, the robot's geometry
+on REP 103 axes, seek safety, the events."""
 
 import dataclasses
 import inspect

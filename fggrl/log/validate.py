@@ -1,7 +1,9 @@
 """Check a message against a topic schema: the JSON Schema subset that fggrl.log.topics uses.
 
 Supported keywords: type (one or a list), enum, minimum, maximum, items, minItems, maxItems,
-properties, required, additionalProperties (false). Booleans are not numbers here.
+properties, required, additionalProperties (false). Booleans are not numbers here. fggrl's own schemas
+give each field one type, never "null" (Foxglove's schema parser refuses a list of types), so a
+message with null where a value may be left out is refused, as it should be.
 """
 
 from __future__ import annotations
