@@ -25,6 +25,7 @@ from fggrl.runtime.runner import run_episode
 from fggrl.runtime.supervisor import load_machines
 from fggrl.view import scene_builder
 from fggrl.view.frames import from_paper_table
+from fggrl.view.scene import SUPPORTING
 
 foxglove_messages = pytest.importorskip("foxglove.messages")
 
@@ -206,7 +207,7 @@ def test_the_scene_shows_the_supporting_feet_and_the_margin_of_each_iteration(ru
     for topic, _, m in run_log.messages:
         if topic == T.PHASE:
             last_phase = m
-        elif topic == T.SCENE:
+        elif topic == T.SCENE and last_phase:  # (the first scene, at the run's start, draws the initial state)
             by_id = {e["id"]: e for e in m["entities"]}
             robot_entity, said = by_id["legs"], by_id["margin"]
             assert all(e["frame_id"] == "body" and e["frame_locked"] for e in (robot_entity, said, by_id["body"]))
@@ -282,6 +283,11 @@ def test_the_last_message_of_each_scene_topic_before_any_time_holds_the_whole_ro
     assert len(tfs) >= 500 and len(scenes) >= 500
     assert all({t["child_frame_id"] for t in m["transforms"]} == moving for m in tfs)
     assert all({"body", "legs", "margin"} <= {e["id"] for e in m["entities"]} for m in scenes)
+    start = next(ns for t, ns, m in run_log.messages if t == T.RUN and m["event"] == "start")
+    first = {t: ns for t, ns, _ in reversed(run_log.messages) if t in (T.TF, T.SCENE)}
+    assert first == {T.TF: start, T.SCENE: start}  # a whole robot from the log's start: the initial state
+    legs = next(e for e in scenes[0]["entities"] if e["id"] == "legs")
+    assert [ln["color"] for ln in legs["lines"][:6]] == [SUPPORTING] * 6
 
 
 def test_transforms_hold_the_robot_still_between_steps(run_log):

@@ -7,8 +7,9 @@ the body advances v units (forward, +x: REP 103) per retraction; after a fall it
 next iteration. The scene is derived data: nothing of the run depends on it.
 
 Seek-safe: a viewer that seeks (or connects late) shows, of each topic, the last message before the
-new time. So /tf_static (the fixed frames) goes out once, first; every /tf message holds every moving
-frame; every /fggrl/scene message draws the whole robot (body plate, legs, feet, leg numbers, support
+new time. So /tf_static (the fixed frames) goes out once, first, and with the run's start the robot
+standing at the initial state (section 5); every /tf message holds every moving frame; every
+/fggrl/scene message draws the whole robot (body plate, legs, feet, leg numbers, support
 polygon, centre of gravity and margin).
 """
 
@@ -19,8 +20,8 @@ from typing import Callable
 
 from fggrl.log import topics as T
 from fggrl.log.writer import Encoded
-from fggrl.model.geometry import is_stable
-from fggrl.model.state import RETURN
+from fggrl.model.geometry import is_stable, state_margin
+from fggrl.model.state import INITIAL_STATE, RETURN
 from fggrl.view import messages as M
 from fggrl.view.events import EventLines
 from fggrl.view.frames import CM, RobotFrames
@@ -107,6 +108,11 @@ class SceneBuilder:
             self._due = (message["step"], message.get("margin"))
             if self.every_phase or message["step"] == self._step_logged:  # a give-up's fall follows its step
                 out += self._send(ns, *self._due)
+        elif topic == T.RUN and message.get("event") == "start" and self.legs is None:
+            # the robot standing at the initial state, so that there is a whole robot from the log's start
+            self.legs = INITIAL_STATE
+            self._stamp(ns)
+            out += self._send(ns, 1, state_margin(self.robot, INITIAL_STATE, self.deficient_at(1)))
         elif topic in (T.STEP, T.RUN):  # the step is over (or the run, half-way)
             if topic == T.STEP:
                 self._step_logged = message["step"]
