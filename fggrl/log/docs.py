@@ -7,7 +7,7 @@ import sys
 from fggrl.log.topics import LOG_FORMAT, METADATA_KEYS, OLD_FORMATS, TOPICS, VIEW_TOPICS
 from fggrl.log.writer import FLUSH_INTERVAL
 
-_OLD = ", ".join(f"format {k}: {v}" for k, v in OLD_FORMATS.items())
+_OLD = "\n".join(f"- format {k}: {v}" for k, v in OLD_FORMATS.items())
 _HEADER = f"""\
 # fggrl log topics
 
@@ -25,8 +25,10 @@ schemas, channels, chunk, attachment and metadata indexes and the statistics) an
 and of the data section. `fggrl check`, `replay`, `log info` and `log export` read a log as a stream,
 so they also read one without indexes or summary (written by another tool, or cut off).
 
-A log of an older format ({_OLD}) is refused by `check` and `replay`, in one line naming its format;
-`fggrl log upgrade OLD NEW` rewrites it into the current format (`fggrl.log.upgrade`).
+A log of an older format is refused by `check` and `replay`, in one line naming its format;
+`fggrl log upgrade OLD NEW` rewrites it into the current format (`fggrl.log.upgrade`). The older formats:
+
+{_OLD}
 
 Message log times depend on the run, and the metadata key `clock` says which:
 

@@ -267,9 +267,9 @@ OLD_FORMATS = {"1": "fields typed `[T, \"null\"]` with `null` for no value, no m
                     "x-lateral, y-forward axes with only the transforms that changed"}
 METADATA_KEYS: dict[str, str] = {
     "fggrl_version": "version of the fggrl package that wrote the log",
+    "log_format": "version of this topic list (currently " + LOG_FORMAT + ")",
     "upgraded_from": "only in a log rewritten by `fggrl log upgrade`: the format and fggrl version of the original, "
                      "as `format 1, fggrl 0.1.0`",
-    "log_format": "version of this topic list (currently " + LOG_FORMAT + ")",
     "seed": "the run's random seed",
     "command": "the command line of the run",
     "backend": "the robot backend (sim, serial or mujoco)",
