@@ -101,7 +101,7 @@ def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_pat
         worker.join(30)
         live.close()
     assert done.get("ok"), done.get("error")
-    assert sub == 7 and ns > 0
+    assert sub == 7  # ns may be 0: the robot at the initial state goes out with the run's start
     jsonschema.validate(message, T.SCHEMAS[T.SCENE])
     assert any(e["id"] == "legs" for e in message["entities"])
     log = read_log(tmp_path / "run.mcap")
