@@ -211,3 +211,39 @@ def test_upgrade_refuses_a_log_another_program_wrote_in_one_line(tmp_path, capsy
         code, _, err = run(capsys, "log", "upgrade", str(src), str(tmp_path / "new.mcap"))
         assert code == 2 and len(err.strip().splitlines()) == 1 and str(src) in err
     assert not (tmp_path / "new.mcap").exists()
+
+
+def test_check_fails_a_log_whose_stored_schema_foxglove_would_refuse(short_log, tmp_path, capsys):
+    """A current-format log whose stored schema has a nullable field (as format 1 had): Foxglove drops the
+    topic ("Unsupported type"), so check fails it too; a stored schema that is not fggrl's fails as well."""
+    from mcap.reader import make_reader
+    from mcap.writer import IndexType, Writer
+
+    def rewrite(dst, change):
+        with open(short_log, "rb") as f, open(dst, "wb") as out:
+            reader = make_reader(f)
+            w = Writer(out, index_types=IndexType.ALL)
+            w.start(reader.get_header().profile, "test")
+            for record in reader.iter_metadata():
+                w.add_metadata(record.name, record.metadata)
+            ids = {}
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
+                if channel.id not in ids:
+                    data = json.loads(schema.data)
+                    if channel.topic == T.STEP:
+                        change(data)
+                    sid = w.register_schema(schema.name, schema.encoding, json.dumps(data).encode())
+                    ids[channel.id] = w.register_channel(channel.topic, channel.message_encoding, sid)
+                w.add_message(ids[channel.id], message.log_time, message.data, message.publish_time)
+            w.finish()
+        return dst
+
+    def nullable(s):
+        s["properties"]["margin"]["type"] = ["number", "null"]
+
+    def other(s):
+        s["properties"]["margin"]["description"] = "edited"
+
+    for name, change, says in (("nullable", nullable, "which Foxglove refuses"), ("other", other, "not fggrl's")):
+        code, out, _ = run(capsys, "check", str(rewrite(tmp_path / f"{name}.mcap", change)))
+        assert code == 1 and f"log: schema: the log's schema of {T.STEP}" in out and says in out, out

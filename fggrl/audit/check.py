@@ -19,14 +19,14 @@ from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.seal import Seal, step_text
 from fggrl.log.upgrade import require_current
-from fggrl.log.validate import Validator
+from fggrl.log.validate import Validator, stored_schema_problems
 from fggrl.model.geometry import EPS, state_margin
 from fggrl.model.state import INITIAL_STATE, encode, fmt
 from fggrl.model.stepping import leg_move_name, touchdown_of
 
 RULES = {
     "specs": "the specs the log stores load, and every number in them is finite",
-    "schema": "every record fits its topic's schema (fggrl.log.topics)",
+    "schema": "every record fits its topic's schema (fggrl.log.topics), which is the one the log stores",
     "records": "a log holds steps; each step has one step record; steps come in order, none twice",
     "end": "the run's end event is last and closes exactly the step records the log holds (count and digest)",
     "leg-move": "every leg transition is a legal move at its speed (docs/design.md section 1)",
@@ -140,6 +140,7 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
     for topic, _, msg in contents.messages:
         audit.take(topic, msg)
     audit.finish(contents.complete)
+    rep.violations += [Violation(None, None, "schema", p) for p in stored_schema_problems(contents.schemas, T.SCHEMAS)]
     return rep
 
 

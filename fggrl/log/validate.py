@@ -132,3 +132,34 @@ def _object(schema: dict):
         return True
 
     return conforms
+
+
+def stored_schema_problems(stored: dict[str, dict], ours: dict[str, dict]) -> list[str]:
+    """How the schemas a log stores (topic -> JSON Schema) differ from fggrl's (``ours``), and where one
+    has a field of several types or of type null, which Foxglove's schema parser refuses ("Unsupported
+    type"): so that check fails a log the Foxglove app would not open."""
+    out = []
+    for topic, schema in stored.items():
+        many = _several_types(schema)
+        if many:
+            out.append(f"the log's schema of {topic} types {many[0]} as {many[1]!r}, which Foxglove refuses")
+        elif topic in ours and schema != ours[topic]:
+            out.append(f"the log's schema of {topic} is not fggrl's ({ours[topic].get('title')})")
+    return out
+
+
+def _several_types(schema, where: str = "") -> tuple[str, object] | None:
+    """The first field (``where``, its type) of ``schema`` typed by a list or as null, if any."""
+    if not isinstance(schema, dict):
+        return None
+    kind = schema.get("type")
+    if isinstance(kind, list) or kind == "null":
+        return where or "the message", kind
+    subs = [(f"{where}.{k}" if where else k, v) for k, v in schema.get("properties", {}).items()]
+    subs += [(f"{where}[]", schema["items"])] if "items" in schema else []
+    for at, sub in subs:
+        found = _several_types(sub, at)
+        if found:
+            return found
+    return None
+
