@@ -18,15 +18,14 @@ from fggrl.errors import FggrlError
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.seal import Seal, step_text
-from fggrl.log.upgrade import require_current
-from fggrl.log.validate import Validator, stored_schema_problems
+from fggrl.log.validate import Validator
 from fggrl.model.geometry import EPS, state_margin
 from fggrl.model.state import INITIAL_STATE, encode, fmt
 from fggrl.model.stepping import leg_move_name, touchdown_of
 
 RULES = {
     "specs": "the specs the log stores load, and every number in them is finite",
-    "schema": "every record fits its topic's schema (fggrl.log.topics), which is the one the log stores",
+    "schema": "every record fits its topic's schema (fggrl.log.topics)",
     "records": "a log holds steps; each step has one step record; steps come in order, none twice",
     "end": "the run's end event is last and closes exactly the step records the log holds (count and digest)",
     "leg-move": "every leg transition is a legal move at its speed (docs/design.md section 1)",
@@ -126,6 +125,9 @@ def _load_setup(contents, rep: Report) -> Setup | None:
 
 def check_contents(contents, setup: Setup | None = None) -> Report:
     """Audit ``contents`` (from read_log or stream_log) in one pass, keeping one step's events at a time."""
+    from fggrl.log.upgrade import require_current
+    from fggrl.log.validate import stored_schema_problems
+
     require_current(contents)  # an older log format: one line, naming it
     rep = Report()
     setup = setup or _load_setup(contents, rep)

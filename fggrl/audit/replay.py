@@ -17,7 +17,6 @@ from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
 from fggrl.errors import FggrlError
 from fggrl.log import topics as T
-from fggrl.log.upgrade import require_current
 from fggrl.model.state import fmt
 
 NOT_REPLAYED = (T.RUN, T.SERIAL, *T.VIEW)  # wall-clock texts, device bytes and the drawn scene: the original run only
@@ -208,6 +207,7 @@ def replay_contents(contents, backend: str | None = None) -> ReplayReport:
 
 
 def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
+    from fggrl.log.upgrade import require_current
     from fggrl.runtime.recorder import Recorder, machines_from_metadata, run_event
     from fggrl.runtime.runner import run_episode
 
