@@ -64,7 +64,7 @@ def test_an_mcap_file_from_another_program(tmp_path, capsys):
         w.add_message(cid, 1, b"\x00\x01", 1)
         w.finish()
     code, out, err = run(capsys, "check", str(other))
-    assert code == 1 and len(err.strip().splitlines()) == 1 and "fggrl" in err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "fggrl" in err
 
 
 def test_a_missing_log(tmp_path, capsys):

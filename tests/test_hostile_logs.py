@@ -230,6 +230,9 @@ def test_check_of_a_run_interrupted_at_every_event_of_a_step(three_steps, tmp_pa
         refused(capsys, 130, "run", "--experiment", three_steps, "--seed", "4", "--steps", "3", "--out", log,
                 "--no-plot")
         monkeypatch.setattr(Recorder, "__call__", call)
+        if not log.exists():  # stopped before its first step: a simulated run keeps no log (nothing to check)
+            assert k < 29, "a run stopped in its second step must keep its log"
+            continue
         code, out, _ = run(capsys, "check", log)
         assert code == 0 and "all rules hold" in out, (k, out)
         assert "note: the run was interrupted (Ctrl-C at step " in out, (k, out)

@@ -142,6 +142,6 @@ def test_replay_needs_a_log_with_specs(tmp_path, capsys):
         w = Writer(f)
         w.start("other", "someone-else")
         w.finish()
-    assert main(["replay", str(foreign)]) == 1
+    assert main(["replay", str(foreign)]) == 2  # another program's file: the user's input, refused
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -128,6 +128,10 @@ def _load_setup(contents, rep: Report) -> Setup | None:
 
 def check_contents(contents, setup: Setup | None = None) -> Report:
     """Audit ``contents`` (from read_log or stream_log) in one pass, keeping one step's events at a time."""
+    from fggrl.log.upgrade import require_current
+    from fggrl.log.validate import stored_schema_problems
+
+    require_current(contents)  # an older log format: one line, naming it
     rep = Report()
     setup = setup or _load_setup(contents, rep)
     if setup is None:
@@ -149,6 +153,7 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
     if contents.cut_short:
         rep.violations.append(Violation(None, None, "readable", contents.cut_short))
     audit.finish(contents.complete or contents.closed)
+    rep.violations += [Violation(None, None, "schema", p) for p in stored_schema_problems(contents.schemas, T.SCHEMAS)]
     return rep
 
 
@@ -204,6 +209,7 @@ class _LogAudit:
             rep.violations.append(Violation(episode, step, "schema", f"{topic} {found[0]}{more}"))
             self.broken = True
             return
+        msg = T.as_read(topic, msg)  # optional fields left out become None for the rules
         if topic == T.RUN:
             if msg["event"] in CLOSING:
                 self.closing = msg

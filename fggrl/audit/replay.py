@@ -173,7 +173,7 @@ class ComparingWriter:
     def write(self, topic: str, message: dict, log_time_ns: int) -> None:
         if topic in self.skip:
             return
-        replayed = (topic, 0 if self.real_robot else log_time_ns, json.loads(json.dumps(message)))
+        replayed = (topic, 0 if self.real_robot else log_time_ns, json.loads(json.dumps(T.as_logged(topic, message))))
         recorded = next(self.recorded, None)
         if recorded is None:  # the log ends here; if the run was killed or halted, the replay has shown all it can
             if self.whole:
@@ -224,9 +224,11 @@ def seed_of(contents) -> int:
 
 
 def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
+    from fggrl.log.upgrade import require_current
     from fggrl.runtime.recorder import Recorder, machines_from_metadata, run_event
     from fggrl.runtime.runner import run_episode
 
+    require_current(contents)  # an older log format: one line, naming it
     md = contents.metadata
     seed = seed_of(contents)
     setup = setup_of(contents)

@@ -10,7 +10,8 @@ class LogError(FggrlError):
 
 
 class NotALogFile(LogError):
-    """What was given as a log is no file one can read whole (a folder, a FIFO, a device), or a log holds
-    what a command cannot take (a seed that is not a whole number): the user's input, refused at once."""
+    """What was given as a log is no file one can read whole (a folder, a FIFO, a device), an MCAP file
+    another program wrote, or a log that holds what a command cannot take (a seed that is not a whole
+    number): the user's input, refused at once."""
 
     exit_code = 2

@@ -121,7 +121,7 @@ def stream_log(path, topics: Collection[str] | None = None, *, marks: bool = Fal
             if reader.has_metadata:
                 break
         if not reader.has_metadata:
-            raise LogError(f"{path} has the fggrl profile but no fggrl metadata record: not an fggrl log")
+            raise NotALogFile(f"{path} has the fggrl profile but no fggrl metadata record: not an fggrl log")
     except BaseException:
         reader.close()
         raise
@@ -207,7 +207,7 @@ class _Reader:
         finally:
             self.close()
         if not self.has_metadata:
-            raise LogError(f"{self.path} has the fggrl profile but no fggrl metadata record: not an fggrl log")
+            raise NotALogFile(f"{self.path} has the fggrl profile but no fggrl metadata record: not an fggrl log")
         damage = self.out.damage
         if damage:
             more = f" and {len(damage) - _DAMAGE_SHOWN} more" if len(damage) > _DAMAGE_SHOWN else ""
@@ -313,7 +313,7 @@ class _Reader:
         if isinstance(record, Header):
             self.out.profile, self.out.library = record.profile, record.library
             if record.profile != PROFILE:
-                raise LogError(f"{self.path} is an MCAP file from another program (profile {record.profile!r}, "
+                raise NotALogFile(f"{self.path} is an MCAP file from another program (profile {record.profile!r}, "
                                f"library {record.library!r}), not an fggrl log")
         elif self.data_end is not None:
             if isinstance(record, Statistics):
@@ -436,7 +436,7 @@ class _Reader:
 
     def _channel_schema(self, channel: Channel) -> dict:
         def foreign(why: str) -> LogError:
-            return LogError(f"{self.path} is not an fggrl log: channel {channel.topic} {why}")
+            return NotALogFile(f"{self.path} is not an fggrl log: channel {channel.topic} {why}")
 
         if channel.message_encoding != MESSAGE_ENCODING:
             raise foreign(f"has message encoding {channel.message_encoding!r} (fggrl writes {MESSAGE_ENCODING})")
