@@ -22,7 +22,8 @@ pytest.importorskip("foxglove")
 websockets = pytest.importorskip("websockets")
 from fggrl.view.live import LiveView, parse_address  # noqa: E402
 
-SUBPROTOCOL = "foxglove.sdk.v1"  # what foxglove-sdk 0.30's server speaks (it refuses foxglove.websocket.v1)
+SUBPROTOCOL = "foxglove.sdk.v1"  # the protocol's new name (foxglove-sdk, the current app)
+OLD_NAME = "foxglove.websocket.v1"  # the same protocol's old name (Studio 1.48, Lichtblick before late 2025)
 STEPS = 120
 
 
@@ -70,14 +71,15 @@ async def _watched(live, topic: str):
     raise AssertionError(f"the server never saw the subscription to {topic}")
 
 
-def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_path):
+@pytest.mark.parametrize("subprotocol", [SUBPROTOCOL, OLD_NAME])
+def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_path, subprotocol):
     live = LiveView("127.0.0.1", 0)
     gate, done = threading.Event(), {}
     worker = threading.Thread(target=_run, args=(setup, tmp_path / "run.mcap", live, gate, done))
 
     async def client():
-        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[SUBPROTOCOL]) as ws:
-            assert ws.subprotocol == SUBPROTOCOL
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[subprotocol]) as ws:
+            assert ws.subprotocol == subprotocol
             info = await _until(ws, "serverInfo")
             assert info["name"] == "fggrl"
             channels = {c["topic"]: c for c in (await _until(ws, "advertise"))["channels"]}
@@ -103,7 +105,7 @@ def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_pat
     assert done.get("ok"), done.get("error")
     assert sub == 7 and ns > 0
     jsonschema.validate(message, T.SCHEMAS[T.SCENE])
-    assert any(e["id"] == "robot" for e in message["entities"])
+    assert {"body", "legs"} <= {e["id"] for e in message["entities"]}  # the whole robot
     log = read_log(tmp_path / "run.mcap")
     assert log.complete and (T.SCENE, ns, message) in log.messages  # the same message as in the log
 
@@ -142,6 +144,39 @@ def test_garbage_and_a_client_that_never_reads_do_not_stop_the_run(setup, tmp_pa
     assert log.complete and len(list(log.of(T.STEP))) == STEPS
 
 
+def test_a_client_offering_both_names_gets_the_new_one_and_an_unknown_name_is_refused():
+    async def connect(offered):
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=offered, close_timeout=0.5) as ws:
+            assert (await _until(ws, "serverInfo"))["name"] == "fggrl"
+            return ws.subprotocol
+
+    with LiveView("127.0.0.1", 0) as live:
+        assert asyncio.run(connect([OLD_NAME, SUBPROTOCOL])) == SUBPROTOCOL
+        with pytest.raises(websockets.InvalidHandshake):
+            asyncio.run(connect(["foxglove.websocket.v2"]))
+
+
+def test_a_client_that_subscribes_after_the_fixed_frames_went_out_still_gets_them():
+    """/tf_static is sent once per run: a viewer that joins later is sent its last message again."""
+    static = {"transforms": [{"child_frame_id": "leg1_hip"}]}
+
+    async def client():
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[OLD_NAME],
+                                      close_timeout=0.5) as ws:
+            channels = {c["topic"]: c for c in (await _until(ws, "advertise"))["channels"]}
+            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": 3, "channelId": channels[T.TF_STATIC]["id"]}]}))
+            while True:
+                m = await asyncio.wait_for(ws.recv(), 10)
+                if isinstance(m, bytes):
+                    return _frame(m)
+
+    with LiveView("127.0.0.1", 0) as live:
+        live.publish(T.TF_STATIC, static, 5)  # nobody is watching yet
+        live.publish(T.TF, {"transforms": []}, 6)
+        assert asyncio.run(client()) == (3, 5, static)
+
+
 def _taken_port():
     s = socket.socket()
     s.bind(("127.0.0.1", 0))
@@ -155,7 +190,7 @@ def test_a_port_in_use_stops_the_run_before_it_starts(tmp_path, capsys):
         busy = f"127.0.0.1:{s.getsockname()[1]}"
         code = main(["run", "--steps", "3", "--no-plot", "--out", str(out), "--live", busy])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code != 0 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
+    assert code == 2 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
     assert not out.exists()
 
 
@@ -192,16 +227,18 @@ def test_the_virtual_robot_is_drawn_from_its_servos(robot, hw):
     board = VirtualSSC32(robot, hw, disabled_legs=[6], clock=lambda: now[0])
     view = BoardView(board, None, RobotFrames(robot, hw))
     tf, scene = (m for _, m in view.frame(1))
-    assert [t["child_frame_id"] for t in tf["transforms"]] == ["body"]  # servos off: no leg, fallen
-    assert scene["entities"][0]["texts"][0]["text"] == "fallen"
+    hips = [f"leg{n}_hip" for n in range(1, 7)]
+    assert [t["child_frame_id"] for t in tf["transforms"]] == ["body", *hips]  # servos off: no leg joint, fallen
+    entities = {e["id"]: e for e in scene["entities"]}
+    assert entities["margin"]["texts"][0]["text"] == "fallen" and not entities["legs"]["lines"]
     legs = (3, 0, 3, 0, 3, 2)
     board.feed(group_move(pose_pulses(hw, state_feet(robot, hw, legs)), time_ms=100))
     now[0] = 5.0
     tf, scene = (m for _, m in view.frame(2))
     jsonschema.validate(tf, T.SCHEMAS[T.TF])
     jsonschema.validate(scene, T.SCHEMAS[T.SCENE])
-    assert len(tf["transforms"]) == 1 + 6 * 4
-    colours = [ln["color"] for ln in scene["entities"][0]["lines"][:6]]
+    assert len(tf["transforms"]) == 1 + 6 + 6 * 4  # the body, the hips, each leg's four joints
+    colours = [ln["color"] for ln in {e["id"]: e for e in scene["entities"]}["legs"]["lines"][:6]]
     from fggrl.view.scene import COLOURS
 
     assert colours == [COLOURS[k] for k in ("supporting", "lifted", "supporting", "lifted", "supporting",
@@ -230,7 +267,7 @@ def test_virtual_robot_live_serves_its_scene(tmp_path):
 
         _, _, scene = asyncio.run(client())
         jsonschema.validate(scene, T.SCHEMAS[T.SCENE])
-        assert {e["id"] for e in scene["entities"]} == {"robot", "body"}
+        assert {e["id"] for e in scene["entities"]} == {"body", "legs", "margin"}
     finally:
         proc.terminate()
         proc.wait(10)
@@ -283,7 +320,7 @@ def test_robot_study_live_shows_each_episode_and_its_scene():
     assert "error" not in done, done.get("error")
     assert len(done["study"].episodes) == 1
     jsonschema.validate(got[1], T.SCHEMAS[T.SCENE])
-    assert any(e["id"] == "robot" for e in got[1]["entities"])
+    assert {"body", "legs"} <= {e["id"] for e in got[1]["entities"]}
     jsonschema.validate(got[2], T.SCHEMAS[T.STEP])
     assert got[2]["episode"] == 0
 
@@ -293,7 +330,7 @@ def test_robot_study_live_on_a_port_in_use_does_not_start(capsys):
         code = main(["robot-study", "--episodes", "1", "--live", f"127.0.0.1:{s.getsockname()[1]}"])
     out, err = capsys.readouterr()
     err = err.strip().splitlines()
-    assert code != 0 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
+    assert code == 2 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
     assert out == ""  # no episode ran: no report
 
 

@@ -5,30 +5,42 @@ fggrl.log.topics (the log's JSON Schemas, JSON messages) at once, and hands a me
 only when a client is subscribed to its channel; otherwise it costs one check. The server queues
 messages per client and drops the oldest when a client does not keep up, so a slow or vanished
 client never holds the run back; what a client sends is the server's business, not the run's.
+The last message of a latched topic (/tf_static: sent once per run) is sent again to each client
+that subscribes to it later, or a viewer that joins mid-run would have no fixed frames.
+
+foxglove-sdk speaks the protocol only under its new name, ``foxglove.sdk.v1``; Foxglove Studio 1.48
+and Lichtblick before late 2025 offer only the old one, ``foxglove.websocket.v1``, for the same
+protocol. So the SDK server listens on a loopback port of its own, and ``fggrl.view.relay`` listens
+on the address the user gave, accepts either name, and passes every frame through unchanged
+(docs/viewing.md, *Viewers tested*, says why a relay and what it costs).
 ``Mirror`` writes to the log and then to the live view; ``open_live`` is the ``--live [HOST:PORT]`` of the
 commands (``fggrl run``, ``fggrl robot-study``).
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import sys
 
 from fggrl.errors import FggrlError, UsageError
+from fggrl.log import topics as T
 from fggrl.log.topics import SCHEMAS
 from fggrl.view import LIVE_ADDRESS
 
 BACKLOG = 1024  # messages queued per client before the oldest are dropped
+LATCHED = (T.TF_STATIC,)  # topics whose last message a client that subscribes late is sent
 
 _encode = json.JSONEncoder(separators=(",", ":"), default=lambda v: v.tolist()).encode
 
 
 class LiveError(FggrlError):
-    """The live view cannot start: a port in use, no foxglove-sdk (``busy``: the port is taken)."""
+    """The live view cannot start: a port in use, no foxglove-sdk (``busy``: the port is taken, a user error)."""
 
     def __init__(self, message: str, busy: bool = False):
         super().__init__(message)
         self.busy = busy
+        self.exit_code = 2 if busy else 1
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -72,19 +84,29 @@ class LiveView:
     def __init__(self, host: str = "127.0.0.1", port: int = 8765, name: str = "fggrl"):
         try:
             import foxglove
+            import foxglove.websocket
+
+            from fggrl.view.relay import Relay
         except ImportError:
-            raise LiveError("the live view needs foxglove-sdk: pip install 'fggrl[live]'") from None
+            raise LiveError("the live view needs foxglove-sdk and websockets: pip install 'fggrl[live]'") from None
         self._foxglove = foxglove
         self._context = foxglove.Context()
-        try:
-            self._server = foxglove.start_server(name=name, host=host, port=port, context=self._context,
-                                                 message_backlog_size=BACKLOG)
-        except RuntimeError as e:
-            problem = str(e).removeprefix("FoxgloveError: ")
-            raise LiveError(f"cannot serve the live view on {host}:{port}: {problem}",
-                            busy="in use" in problem) from None
-        self.host, self.port = host, self._server.port
+        self._latched: dict[str, tuple[bytes, int]] = {}
         self._channels: dict[str, object] = {}
+        try:
+            self.relay = Relay(host, port)
+        except OSError as e:
+            busy = e.errno == errno.EADDRINUSE
+            problem = "the port is in use" if busy else (e.strerror or str(e))
+            raise LiveError(f"cannot serve the live view on {host}:{port}: {problem}", busy=busy) from None
+        try:
+            self._server = foxglove.start_server(name=name, host="127.0.0.1", port=0, context=self._context,
+                                                 message_backlog_size=BACKLOG, server_listener=_listener(self))
+        except RuntimeError as e:
+            self.relay.close()
+            raise LiveError(f"cannot start the live view's server: {str(e).removeprefix('FoxgloveError: ')}") from None
+        self.relay.start(f"ws://127.0.0.1:{self._server.port}")
+        self.host, self.port = host, self.relay.port
         for topic in SCHEMAS:  # advertised before any client comes: a channel made later can miss its subscriber
             self._channel(topic)
 
@@ -105,8 +127,17 @@ class LiveView:
 
     def publish(self, topic: str, message: dict, ns: int) -> None:
         channel = self._channel(topic)
+        if topic in LATCHED:
+            self._latched[topic] = (message if isinstance(message, str) else _encode(message)).encode(), ns
         if channel.has_sinks():
-            channel.log((message if isinstance(message, str) else _encode(message)).encode(), log_time=ns)
+            channel.log(self._latched[topic][0] if topic in LATCHED
+                        else (message if isinstance(message, str) else _encode(message)).encode(), log_time=ns)
+
+    def _subscribed(self, topic: str) -> None:
+        """A client subscribed to ``topic``: a latched topic's last message goes out again."""
+        if topic in self._latched:
+            data, ns = self._latched[topic]
+            self._channels[topic].log(data, log_time=ns)
 
     def write(self, topic: str, message: dict, log_time_ns: int) -> None:
         """The live view as a run's only writer (no log): the same as ``publish``."""
@@ -117,6 +148,7 @@ class LiveView:
         return Mirror(log, self)
 
     def close(self) -> None:
+        self.relay.close()
         for channel in self._channels.values():
             channel.close()
         self._server.stop()
@@ -126,6 +158,17 @@ class LiveView:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _listener(live: LiveView):
+    """The SDK server's listener: tells the live view which topic a client subscribed to."""
+    import foxglove.websocket
+
+    class Latch(foxglove.websocket.ServerListener):
+        def on_subscribe(self, client, channel) -> None:
+            live._subscribed(channel.topic)
+
+    return Latch()
 
 
 class Mirror:
