@@ -1,11 +1,12 @@
 // Starts the App of @foxglove/studio-base as its web build did: a remote-file and a Foxglove WebSocket source, the
 // settings in memory, and a layout store holding one layout, the one served as layout.json, under the id "fggrl".
-// The page's own deep link (?ds=...&ds.url=...&layoutId=fggrl[&time=...]) says what to open.
+// The page's own deep link (?ds=...&ds.url=...&layoutId=fggrl[&time=...]) says what to open; a test may name
+// another layout file to serve as "fggrl" with ?layout=FILE.
 (async () => {
   const { App, RemoteDataSourceFactory, FoxgloveWebSocketDataSourceFactory, initI18n, waitForFonts } = self;
   await waitForFonts();
   await initI18n();
-  const layout = await (await fetch("layout.json")).json();
+  const layout = await (await fetch(new URLSearchParams(location.search).get("layout") || "layout.json")).json();
   const now = new Date().toISOString();
   const layouts = new Map([["fggrl", {
     id: "fggrl", name: "fggrl", permission: "CREATOR_WRITE",

@@ -1,11 +1,12 @@
 // Drives Debian's chromium (no browser download) with puppeteer-core for tests/test_foxglove_app.py.
 // One JSON command a line on stdin, one JSON answer a line on stdout:
 //   {"op": "goto", "url": U}            -> {"ok": true}          load U, wait for the app to boot
-//   {"op": "text"}                      -> {"text": innerText of the page}
+//   {"op": "text"}                      -> {"text": innerText of the page, "inputs": the values of its inputs}
 //   {"op": "canvases"}                  -> {"canvases": [{x, y, width, height}, ...]} of every visible canvas
 //   {"op": "shot", "path": P}           -> {"ok": true}          a PNG of the viewport at P
 //   {"op": "click", "x": X, "y": Y}     -> {"ok": true}
 //   {"op": "press", "text": T}          -> {"pressed": n}        clicks each element whose own text is T
+//   {"op": "seek", "fraction": F}       -> {"ok": true}          clicks the playback bar at F of its width
 //   {"op": "quit"}                      -> {"ok": true}          closes the browser
 // Every answer has "errors": the page errors seen since the last answer. A failure answers {"error": "..."}.
 import fs from "node:fs";
@@ -25,7 +26,7 @@ const browser = await puppeteer.launch({
     // nothing leaves the machine: every host but the loopback one fails at once
     "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
   ],
-  defaultViewport: { width: 1280, height: 800 },
+  defaultViewport: { width: 1280, height: 900 },
   protocolTimeout: 120000,
 });
 const page = await browser.newPage();
@@ -40,7 +41,9 @@ const commands = {
     if (bootError) throw new Error(`the app did not boot: ${bootError}`);
     return { ok: true };
   },
-  text: async () => ({ text: await page.evaluate(() => document.body.innerText) }),
+  text: async () => page.evaluate(() => ({
+    text: document.body.innerText, inputs: [...document.querySelectorAll("input")].map((e) => e.value),
+  })),
   canvases: async () => ({
     canvases: await page.evaluate(() => [...document.querySelectorAll("canvas")]
       .map((c) => c.getBoundingClientRect()).filter((r) => r.width > 0 && r.height > 0)
@@ -52,6 +55,13 @@ const commands = {
   },
   async click({ x, y }) {
     await page.mouse.click(x, y);
+    return { ok: true };
+  },
+  async seek({ fraction }) {
+    const bar = await page.$("[class*='Slider-root']");
+    if (!bar) throw new Error("no playback bar on the page");
+    const box = await bar.boundingBox();
+    await page.mouse.click(box.x + fraction * box.width, box.y + box.height / 2);
     return { ok: true };
   },
   press: async ({ text }) => ({
@@ -78,6 +88,8 @@ for await (const line of lines) {
   errors = [];
   process.stdout.write(JSON.stringify(answer) + "\n");
 }
-await browser.close();
+// chromium can take long to close on a loaded machine: it is given 5 s, then killed
+await Promise.race([browser.close(), new Promise((resolve) => setTimeout(resolve, 5000))]);
+browser.process()?.kill("SIGKILL");
 fs.rmSync(profile, { recursive: true, force: true });
-process.stdout.write(JSON.stringify({ ok: true }) + "\n");
+process.stdout.write(JSON.stringify({ ok: true }) + "\n", () => process.exit(0));  // stdin would keep node up
