@@ -214,10 +214,11 @@ def test_a_fresh_log_opens_with_no_problems_and_the_robot_drawn_early_and_after_
     assert [t for t in sorted(written) if t not in text] == []  # every topic of the log listed
 
     assert app.shown_seconds() == pytest.approx(early / 1e9, abs=0.01)
-    end = max(ns for _, ns, _ in read_log(log).messages)
-    app.command("seek", fraction=late / end)  # on the playback bar, as a user seeks (the log starts at 0)
+    times = [ns for _, ns, _ in read_log(log).messages]
+    start, end = min(times), max(times)
+    app.command("seek", fraction=(late - start) / (end - start))  # on the playback bar, as a user seeks
     app.until(f"the time of the late step ({late / 1e9:.1f} s) after the seek",
-              lambda: abs((app.shown_seconds() or 0) - late / 1e9) < 0.05 * end / 1e9)
+              lambda: abs((app.shown_seconds() or 0) - late / 1e9) < 0.05 * (end - start) / 1e9)
     path, counts = app.drawn_robot(scene_hidden)
     _keep(path, "foxglove-studio-1.48-seek.png")
     assert "No problems found" in app.problems()

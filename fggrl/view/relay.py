@@ -16,6 +16,10 @@ import asyncio
 import socket
 import threading
 
+from websockets.asyncio.client import connect
+from websockets.asyncio.server import serve
+from websockets.exceptions import ConnectionClosed
+
 SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")  # the new name first: a client offering both gets it
 UPSTREAM = "foxglove.sdk.v1"
 
@@ -45,8 +49,6 @@ class Relay:
         ready.wait(10)
 
     def _serve(self, ready: threading.Event) -> None:
-        from websockets.asyncio.server import serve
-
         async def main():
             self._server = await serve(self._client, sock=self._socket, subprotocols=list(SUBPROTOCOLS),
                                        compression=None, max_size=None, ping_interval=None)
@@ -57,8 +59,6 @@ class Relay:
         self._loop.run_until_complete(main())
 
     async def _client(self, client) -> None:
-        from websockets.asyncio.client import connect
-
         try:
             async with connect(self.upstream, subprotocols=[UPSTREAM], compression=None, max_size=None,
                                ping_interval=None, open_timeout=5) as server:
@@ -66,7 +66,7 @@ class Relay:
                 _, pending = await asyncio.wait(pumps, return_when=asyncio.FIRST_COMPLETED)
                 for pump in pending:
                     pump.cancel()
-        except (OSError, asyncio.TimeoutError, Exception):  # the SDK server refused or went away: drop the client
+        except Exception:  # the SDK server refused the client or went away: the client is dropped
             pass
 
     def close(self) -> None:
@@ -81,8 +81,6 @@ class Relay:
 
 async def _pump(source, sink) -> None:
     """Every frame of ``source`` to ``sink``, text as text and binary as binary, until ``source`` closes."""
-    from websockets.exceptions import ConnectionClosed
-
     try:
         async for frame in source:
             await sink.send(frame)
