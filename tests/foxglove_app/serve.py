@@ -38,7 +38,7 @@ class RangeServer:
             def answered_range(self) -> None:
                 server.ranges += 1
 
-        self._httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self._httpd = _Server(("127.0.0.1", 0), Handler)
         self._httpd.daemon_threads = True
         self.url = f"http://127.0.0.1:{self._httpd.server_address[1]}"
         self._thread = threading.Thread(target=self._httpd.serve_forever, daemon=True)
@@ -53,6 +53,14 @@ class RangeServer:
     def close(self) -> None:
         self._httpd.shutdown()
         self._httpd.server_close()
+
+
+class _Server(ThreadingHTTPServer):
+    def handle_error(self, request, client_address) -> None:
+        import sys
+
+        if not isinstance(sys.exc_info()[1], ConnectionError):  # a browser closed mid-request: nothing to say
+            super().handle_error(request, client_address)
 
 
 class _Handler(BaseHTTPRequestHandler):
