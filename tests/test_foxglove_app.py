@@ -170,7 +170,7 @@ def scene_hidden(app, logged):
     """The 3D panel's robot-colour counts at the early step with the scene hidden (what is there without the robot)."""
     log, data, early, _ = logged
     app.open(layout="layout-no-scene.json", ds="remote-file", **{"ds.url": f"{data.url}/{log.name}"}, time=_iso(early))
-    app.until("the log's topics", lambda: T.SCENE in app.text())
+    app.until("the log's topics", lambda: "foxglove.SceneUpdate" in app.text())  # the Topics tab, not a title
     time.sleep(2)  # let the frames be drawn: the counts below must be of a panel that draws
     path, counts = app.shot()
     _keep(path, "foxglove-studio-1.48-no-scene.png")
@@ -188,6 +188,15 @@ def logged(tmp_path_factory):
     data = RangeServer(folder)
     yield log, data, times[2], times[-3]
     data.close()
+
+
+def _schemas(log: Path) -> dict[str, str]:
+    """Each topic of the log and its schema's name, from the log's summary (the mcap library's reader)."""
+    from mcap.reader import make_reader
+
+    with open(log, "rb") as f:
+        summary = make_reader(f).get_summary()
+    return {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
 
 
 def _iso(ns: int) -> str:
@@ -209,9 +218,9 @@ def test_a_fresh_log_opens_with_no_problems_and_the_robot_drawn_early_and_after_
     problems = app.problems()
     assert "No problems found" in problems, problems
     text = app.text()
-    written = {topic for topic, _, _ in read_log(log).messages}
-    assert written >= {T.STEP, T.SCENE, T.TF, T.TF_STATIC}
-    assert [t for t in sorted(written) if t not in text] == []  # every topic of the log listed
+    written = _schemas(log)
+    assert set(written) >= {T.STEP, T.SCENE, T.TF, T.TF_STATIC}
+    assert [t for t, schema in sorted(written.items()) if f"{t}\n{schema}\n" not in text] == []  # each listed
 
     assert app.shown_seconds() == pytest.approx(early / 1e9, abs=0.01)
     times = [ns for _, ns, _ in read_log(log).messages]
