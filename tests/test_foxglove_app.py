@@ -103,15 +103,16 @@ class App:
                 return int(m[1]) % 12 * 3600 + int(m[2]) * 60 + int(m[3]) + int(m[4]) / 1000
         return None
 
-    def panel(self) -> dict:
-        """The 3D panel's canvas: the largest on the page."""
-        return max(self.command("canvases")["canvases"], key=lambda r: r["width"] * r["height"])
+    def panel(self) -> dict | None:
+        """The 3D panel's canvas: the largest on the page (None while the panels are not laid out)."""
+        return max(self.command("canvases")["canvases"], key=lambda r: r["width"] * r["height"], default=None)
 
     def shot(self) -> tuple[Path, dict[str, int]]:
         self.shots += 1
         path = self.folder / f"shot-{self.shots}.png"
         self.command("shot", path=str(path))
-        return path, robot_pixels(path, self.panel())
+        panel = self.panel()
+        return path, robot_pixels(path, panel) if panel else dict.fromkeys(DRAWN, 0)
 
     def until(self, what: str, ok, timeout: float = WAIT):
         """Polls ``ok()`` (a screenshot's counts, a text...) until it is truthy; its last value otherwise fails."""
