@@ -172,7 +172,7 @@ def scene_hidden(app, logged):
     log, data, early, _ = logged
     app.open(layout="layout-no-scene.json", ds="remote-file", **{"ds.url": f"{data.url}/{log.name}"}, time=_iso(early))
     app.until("the log's topics", lambda: "foxglove.SceneUpdate" in app.text())  # the Topics tab, not a title
-    time.sleep(2)  # let the frames be drawn: the counts below must be of a panel that draws
+    time.sleep(2)  # the frames are drawn a moment after the topics are listed (a baseline taken before is lower)
     path, counts = app.shot()
     _keep(path, "foxglove-studio-1.48-no-scene.png")
     return counts
