@@ -18,7 +18,6 @@ from fggrl.errors import FggrlError
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.seal import Seal, step_text
-from fggrl.log.upgrade import require_current
 from fggrl.log.validate import Validator
 from fggrl.model.geometry import EPS, state_margin
 from fggrl.model.state import INITIAL_STATE, encode, fmt
@@ -126,6 +125,9 @@ def _load_setup(contents, rep: Report) -> Setup | None:
 
 def check_contents(contents, setup: Setup | None = None) -> Report:
     """Audit ``contents`` (from read_log or stream_log) in one pass, keeping one step's events at a time."""
+    from fggrl.log.upgrade import require_current
+    from fggrl.log.validate import stored_schema_problems
+
     require_current(contents)  # an older log format: one line, naming it
     rep = Report()
     setup = setup or _load_setup(contents, rep)
@@ -140,6 +142,7 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
     for topic, _, msg in contents.messages:
         audit.take(topic, msg)
     audit.finish(contents.complete)
+    rep.violations += [Violation(None, None, "schema", p) for p in stored_schema_problems(contents.schemas, T.SCHEMAS)]
     return rep
 
 
