@@ -22,6 +22,7 @@ from websockets.exceptions import ConnectionClosed
 
 SUBPROTOCOLS = ("foxglove.sdk.v1", "foxglove.websocket.v1")  # the new name first: a client offering both gets it
 UPSTREAM = "foxglove.sdk.v1"
+CLOSE_TIMEOUT = 1  # seconds a closing connection waits for its peer: a client that never reads is cut after it
 
 
 class Relay:
@@ -51,7 +52,8 @@ class Relay:
     def _serve(self, ready: threading.Event) -> None:
         async def main():
             self._server = await serve(self._client, sock=self._socket, subprotocols=list(SUBPROTOCOLS),
-                                       compression=None, max_size=None, ping_interval=None)
+                                       compression=None, max_size=None, ping_interval=None,
+                                       close_timeout=CLOSE_TIMEOUT)
             ready.set()
             await self._server.wait_closed()
 
@@ -61,7 +63,7 @@ class Relay:
     async def _client(self, client) -> None:
         try:
             async with connect(self.upstream, subprotocols=[UPSTREAM], compression=None, max_size=None,
-                               ping_interval=None, open_timeout=5) as server:
+                               ping_interval=None, open_timeout=5, close_timeout=CLOSE_TIMEOUT) as server:
                 pumps = [asyncio.ensure_future(_pump(client, server)), asyncio.ensure_future(_pump(server, client))]
                 _, pending = await asyncio.wait(pumps, return_when=asyncio.FIRST_COMPLETED)
                 for pump in pending:
@@ -76,7 +78,8 @@ class Relay:
 
         self._loop.call_soon_threadsafe(self._server.close)
         self._thread.join(10)
-        self._loop.close()
+        if not self._thread.is_alive():  # else a connection is still closing: its daemon thread ends with the process
+            self._loop.close()
 
 
 async def _pump(source, sink) -> None:
