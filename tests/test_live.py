@@ -22,7 +22,8 @@ pytest.importorskip("foxglove")
 websockets = pytest.importorskip("websockets")
 from fggrl.view.live import LiveView, parse_address  # noqa: E402
 
-SUBPROTOCOL = "foxglove.sdk.v1"  # what foxglove-sdk 0.30's server speaks (it refuses foxglove.websocket.v1)
+SUBPROTOCOL = "foxglove.sdk.v1"  # the protocol's new name (foxglove-sdk, the current app)
+OLD_NAME = "foxglove.websocket.v1"  # the same protocol's old name (Studio 1.48, Lichtblick before late 2025)
 STEPS = 120
 
 
@@ -70,14 +71,15 @@ async def _watched(live, topic: str):
     raise AssertionError(f"the server never saw the subscription to {topic}")
 
 
-def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_path):
+@pytest.mark.parametrize("subprotocol", [SUBPROTOCOL, OLD_NAME])
+def test_a_client_receives_server_info_channels_and_a_valid_scene(setup, tmp_path, subprotocol):
     live = LiveView("127.0.0.1", 0)
     gate, done = threading.Event(), {}
     worker = threading.Thread(target=_run, args=(setup, tmp_path / "run.mcap", live, gate, done))
 
     async def client():
-        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[SUBPROTOCOL]) as ws:
-            assert ws.subprotocol == SUBPROTOCOL
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[subprotocol]) as ws:
+            assert ws.subprotocol == subprotocol
             info = await _until(ws, "serverInfo")
             assert info["name"] == "fggrl"
             channels = {c["topic"]: c for c in (await _until(ws, "advertise"))["channels"]}
@@ -142,6 +144,39 @@ def test_garbage_and_a_client_that_never_reads_do_not_stop_the_run(setup, tmp_pa
     assert log.complete and len(list(log.of(T.STEP))) == STEPS
 
 
+def test_a_client_offering_both_names_gets_the_new_one_and_an_unknown_name_is_refused():
+    async def connect(offered):
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=offered, close_timeout=0.5) as ws:
+            assert (await _until(ws, "serverInfo"))["name"] == "fggrl"
+            return ws.subprotocol
+
+    with LiveView("127.0.0.1", 0) as live:
+        assert asyncio.run(connect([OLD_NAME, SUBPROTOCOL])) == SUBPROTOCOL
+        with pytest.raises(websockets.InvalidHandshake):
+            asyncio.run(connect(["foxglove.websocket.v2"]))
+
+
+def test_a_client_that_subscribes_after_the_fixed_frames_went_out_still_gets_them():
+    """/tf_static is sent once per run: a viewer that joins later is sent its last message again."""
+    static = {"transforms": [{"child_frame_id": "leg1_hip"}]}
+
+    async def client():
+        async with websockets.connect(f"ws://127.0.0.1:{live.port}", subprotocols=[OLD_NAME],
+                                      close_timeout=0.5) as ws:
+            channels = {c["topic"]: c for c in (await _until(ws, "advertise"))["channels"]}
+            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": 3, "channelId": channels[T.TF_STATIC]["id"]}]}))
+            while True:
+                m = await asyncio.wait_for(ws.recv(), 10)
+                if isinstance(m, bytes):
+                    return _frame(m)
+
+    with LiveView("127.0.0.1", 0) as live:
+        live.publish(T.TF_STATIC, static, 5)  # nobody is watching yet
+        live.publish(T.TF, {"transforms": []}, 6)
+        assert asyncio.run(client()) == (3, 5, static)
+
+
 def _taken_port():
     s = socket.socket()
     s.bind(("127.0.0.1", 0))
@@ -155,7 +190,7 @@ def test_a_port_in_use_stops_the_run_before_it_starts(tmp_path, capsys):
         busy = f"127.0.0.1:{s.getsockname()[1]}"
         code = main(["run", "--steps", "3", "--no-plot", "--out", str(out), "--live", busy])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code != 0 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
+    assert code == 2 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
     assert not out.exists()
 
 
@@ -294,7 +329,7 @@ def test_robot_study_live_on_a_port_in_use_does_not_start(capsys):
         code = main(["robot-study", "--episodes", "1", "--live", f"127.0.0.1:{s.getsockname()[1]}"])
     out, err = capsys.readouterr()
     err = err.strip().splitlines()
-    assert code != 0 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
+    assert code == 2 and len(err) == 1 and "in use" in err[0] and "Traceback" not in err[0]
     assert out == ""  # no episode ran: no report
 
 
