@@ -34,7 +34,7 @@ def test_the_mask_marks_one_action_per_successor(env_id):
     assert obs.tolist()[:6] == [1] * 6 and env.observation_space.contains(obs)
     v = info["speed_in_use"]
     legal = np.flatnonzero(info["action_mask"])
-    assert np.array_equal(info["legal_actions"], legal)
+    assert np.array_equal(env.unwrapped.legal_actions(), legal)
     rule = env.unwrapped.tables.rule
     reached = [A.next_state(decode(INITIAL), v, rule, a) for a in legal]
     assert sorted(reached) == sorted(successors(INITIAL, v, rule))
@@ -85,8 +85,9 @@ def test_a_fall_stands_up_at_p_and_three_falls_reinitialise():
         obs, r, term, trunc, info = env.step(_falling_action(env, info))
         assert info["fell"] and r == u.learning.give_up_reward and not term
         assert info["state"] == (p if attempt < 3 else INITIAL)
+        assert obs[8] == info["attempt"] == attempt % 3  # the attempt number is observed (section 5, Steps 2-6)
     assert info["reset"] and info["falls"] == 3 and info["steps"] == 2  # attempts are not steps
-    assert obs.tolist()[6:] == [1, 6]
+    assert obs.tolist()[6:] == [1, 6, 0]
 
 
 def test_terminate_on_fall_ends_the_episode():

@@ -34,7 +34,7 @@ class _Recorder(gymnasium.Wrapper):
         obs, r, term, trunc, info = self.env.step(action)
         self._falls += info["fell"]
         if info["step_completed"]:
-            margin = None if info["reset"] else info["margin"]
+            margin = info["margin"] if info["supported"] and not info["reset"] else None
             self.run.append(Step(info["state"], margin, self._falls, info["reset"]))
             self._falls = 0
         return obs, r, term, trunc, info

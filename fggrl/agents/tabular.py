@@ -1,6 +1,6 @@
 """Tabular Q-learning and SARSA with masked epsilon-greedy action selection.
 
-The table is keyed by (state code, speed in use) and holds the actions tried there; an action not
+The table is keyed by (state code, speed in use, failed attempts at the state) and holds the actions tried there; an action not
 tried yet has the value ``initial``. Only actions the environment's ``action_mask`` marks are ever
 chosen. Exploration falls linearly from ``epsilon`` to 0 over the first ``decay`` fraction of the
 budget. The same constants serve every seed and every task.
@@ -29,16 +29,16 @@ class TabularAgent:
         self.name = "sarsa" if on_policy else "q-learning"
         self.on_policy, self.p, self.budget = on_policy, params, budget
         self.rng = np.random.default_rng(seed)
-        self.q: dict[tuple[int, int], dict[int, float]] = {}
+        self.q: dict[tuple[int, int, int], dict[int, float]] = {}
         self.t = 0  # steps taken so far
 
     @staticmethod
-    def key(info) -> tuple[int, int]:
-        return info["state"], info["speed_in_use"]
+    def key(info) -> tuple[int, int, int]:
+        return info["state"], info["speed_in_use"], info["attempt"]  # the Markov state (fggrl.gym.envs)
 
     @staticmethod
     def legal(info) -> np.ndarray:
-        return info["legal_actions"]
+        return np.flatnonzero(info["action_mask"])
 
     def epsilon(self) -> float:
         return max(0.0, self.p.epsilon * (1.0 - self.t / max(1.0, self.p.decay * self.budget)))

@@ -16,11 +16,26 @@ number of attempts (3) it gives up and is reinitialised to [1 1 1 1 1 1] (Step 6
 not steps: the episode is truncated after ``max_steps`` steps (stable steps and give-ups), or
 terminated at the first fall with ``terminate_on_fall=True``.
 
-The observation is ``MultiDiscrete([6]*6 + [5, 7])``: the six leg-states, the commanded speed
-(1..4) and the deficient leg (0 = none). ``info["action_mask"]`` marks the canonical legal
-actions at the speed in use (``mask="legal"``; ``info["legal_actions"]`` lists them) or only those whose next state is good at that
-speed (``mask="good"``: what free state generation may output, section 3.2; the legal ones when
-no successor is good, as from a start state that is not good itself).
+The observation is ``MultiDiscrete([6]*6 + [5, 7, attempts])``: the six leg-states, the commanded
+speed (1..4), the deficient leg (0 = none) and the failed attempts so far at P(n) (0..attempts-1,
+section 5 Steps 2-6: after the last one the robot is reinitialised, so the next transition depends
+on it; with it, the observation is Markov at a constant commanded speed, tests/test_gym.py).
+
+``info`` has the same keys and types at every step and reset, so that vector environments can stack
+it (``gymnasium.make_vec``): ``action_mask`` (int8[15625]) marks the canonical legal actions at the
+speed in use (``mask="legal"``) or only those whose next state is good at that speed
+(``mask="good"``: what free state generation may output, section 3.2; the legal ones when no
+successor is good, as from a start state that is not good itself). Where a value is undefined it
+holds a sentinel and a flag says so: ``tried`` is ``NO_STATE`` (-1) and ``margin`` ``NO_MARGIN``
+(-inf) after a reset (``stepped`` False); ``margin`` is ``NO_MARGIN`` when the state tried has no
+support on a side (``supported`` False). -inf rather than NaN: it equals itself, so that
+``gymnasium.utils.env_checker`` can compare two infos.
+
+An action outside the mask (``outside_mask`` option): ``"move"`` (default) executes it as the move
+it encodes (fggrl.gym.actions); ``"error"`` raises a ``ValueError`` naming the action, the state
+and the speed; ``"penalty"`` refuses it: the robot stays at P(n), the reward is Eq. (5)'s -1.5 (the
+learning spec's ``give_up``), ``info["refused"]`` is True, and the refusal counts towards
+``max_steps`` but is not a robot step.
 """
 
 from __future__ import annotations
@@ -39,9 +54,25 @@ from fggrl.model.geometry import EPS
 from fggrl.model.state import LEG_STATES, LEGS, SPEEDS, decode, encode, fmt, parse
 
 MASKS = ("legal", "good")
-COMMON_OPTIONS = ("experiment", "robot", "learning", "mask", "terminate_on_fall", "max_steps", "render_mode")
+OUTSIDE_MASK = ("move", "error", "penalty")
+COMMON_OPTIONS = ("experiment", "robot", "learning", "mask", "outside_mask", "terminate_on_fall", "max_steps",
+                  "render_mode")
 RESET_OPTIONS = ("state",)
+NO_STATE = -1  # info["tried"] after a reset: no state has this code
+NO_MARGIN = float("-inf")  # info["margin"] without a state tried, or of a state with no support on a side
 _MASK_CACHE = 4096
+
+
+def _is_int(x) -> bool:
+    """An integer that is not a bool (``True`` must not pass as 1)."""
+    return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+def _choice(env_id: str, options, name: str, default, choices):
+    value = options.get(name, default)
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{env_id}: {name}={value!r} (expected one of: {', '.join(map(repr, choices))})")
+    return value
 
 
 def _refuse_unknown(env_id: str, given, known) -> None:
@@ -63,23 +94,28 @@ class _Walk(gymnasium.Env):
         self.tables = self.setup.tables
         self.learning = self.setup.learning
         self.robot = self.setup.robot
-        self.mask_kind = options.get("mask", "legal")
-        if self.mask_kind not in MASKS:
-            raise ValueError(f"{self.env_id}: mask={self.mask_kind!r} (expected one of: {', '.join(MASKS)})")
-        self.terminate_on_fall = bool(options.get("terminate_on_fall", False))
+        self.mask_kind = _choice(self.env_id, options, "mask", "legal", MASKS)
+        self.outside_mask = _choice(self.env_id, options, "outside_mask", "move", OUTSIDE_MASK)
+        end = options.get("terminate_on_fall", False)
+        if not isinstance(end, (bool, np.bool_)):
+            raise ValueError(f"{self.env_id}: terminate_on_fall={end!r} (expected True or False)")
+        self.terminate_on_fall = bool(end)
         self.render_mode = options.get("render_mode")
         if self.render_mode not in (None, "ansi"):
             raise ValueError(f"{self.env_id}: render_mode={self.render_mode!r} (expected 'ansi' or None)")
         self._configure(options)
         steps = options.get("max_steps", self.default_steps)
-        if not isinstance(steps, (int, np.integer)) or steps < 1:
+        if not _is_int(steps) or steps < 1:
             raise ValueError(f"{self.env_id}: max_steps={steps!r} (expected a positive integer)")
         self.max_steps = int(steps)
-        self.observation_space = spaces.MultiDiscrete([LEG_STATES] * LEGS + [max(SPEEDS) + 1, LEGS + 1])
+        self.observation_space = spaces.MultiDiscrete([LEG_STATES] * LEGS + [max(SPEEDS) + 1, LEGS + 1,
+                                                                             self.learning.attempts])
         self.action_space = spaces.Discrete(A.N_ACTIONS)
         self._min_margin = self.robot.min_margin_cm - EPS
         self._masks: dict[tuple[int, int], np.ndarray] = {}
         self._state = INITIAL
+        self._steps = self._falls = self._attempts = self._refusals = 0
+        self._started = False  # reset() not called yet
 
     # -- what each environment defines
     default_steps = 1
@@ -100,25 +136,54 @@ class _Walk(gymnasium.Env):
     # -- Gymnasium API
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = options or {}
+        if options is None:
+            options = {}
+        if not isinstance(options, dict):
+            raise ValueError(f"{self.env_id}: reset options={options!r} (expected a dict)")
         _refuse_unknown(self.env_id, options, RESET_OPTIONS)
-        start = options.get("state")
-        if start is not None and not isinstance(start, str):
-            start = "-".join(map(str, start))
-        try:
-            self._state = INITIAL if start is None else encode(parse(start))
-        except UsageError as exc:
-            raise ValueError(f"{self.env_id}: reset option state: {exc}") from None
-        self._steps = self._falls = self._attempts = 0
+        self._state = self._start_state(options.get("state"))
+        self._steps = self._falls = self._attempts = self._refusals = 0
+        self._started = True
         return self._observation(), self._info(fell=False, reset=False)
 
+    def _start_state(self, start) -> int:
+        """reset(options={"state": ...}): a state string such as "3-0-3-0-3-3" or six leg-states, stable."""
+        if start is None:
+            return INITIAL
+        if not isinstance(start, str):
+            if not (isinstance(start, (list, tuple, np.ndarray)) and len(start) == LEGS and all(map(_is_int, start))):
+                raise ValueError(f"{self.env_id}: reset option state={start!r} (expected a state such as "
+                                 f"'1-1-1-1-1-1' or six leg-states 0..5)")
+            start = "-".join(str(int(x)) for x in start)
+        try:
+            code = encode(parse(start))
+        except UsageError as exc:
+            raise ValueError(f"{self.env_id}: reset option state: {exc}") from None
+        margin = self._margins[code]
+        if margin is None or margin < self._min_margin:
+            why = "has no support on a side" if margin is None else f"has a margin of {margin:g} cm"
+            raise ValueError(f"{self.env_id}: reset option state {fmt(code)} {why}: the robot cannot stand on it "
+                             f"(the minimum is {self.robot.min_margin_cm:g} cm)")
+        return code
+
     def step(self, action):
+        if not self._started:
+            raise gymnasium.error.ResetNeeded(f"{self.env_id}: call reset() before step()")
         p, v = self._state, self._speed_in_use()
-        if not (isinstance(action, (int, np.integer)) and 0 <= action < A.N_ACTIONS
-                or self.action_space.contains(action)):
+        if not (_is_int(action) and 0 <= action < A.N_ACTIONS
+                or not isinstance(action, (bool, np.bool_)) and self.action_space.contains(action)):
             raise ValueError(f"{self.env_id}: action {action!r} is not a move from {fmt(p)} at v={v} "
                              f"(actions are integers 0..{A.N_ACTIONS - 1})")
-        q = A.next_state(decode(p), v, self.tables.rule, int(action))
+        action = int(action)
+        if self.outside_mask != "move" and not self._mask(p, v)[0][action]:
+            if self.outside_mask == "error":
+                raise ValueError(f"{self.env_id}: action {action} is outside the {self.mask_kind} mask from "
+                                 f"{fmt(p)} at v={v} (option outside_mask='error')")
+            self._refusals += 1  # "penalty": the robot stays at P(n)
+            truncated = self._steps + self._refusals >= self.max_steps
+            return (self._observation(), float(reward_eq5(False, self.learning)), False, truncated,
+                    self._info(False, False, refused=True))
+        q = A.next_state(decode(p), v, self.tables.rule, action)
         margin = self._margins[q]
         fell = not (margin is not None and margin >= self._min_margin)
         reset = False
@@ -134,8 +199,8 @@ class _Walk(gymnasium.Env):
                 self._state, self._attempts, reset = INITIAL, 0, True
                 self._steps += 1
         terminated = fell and self.terminate_on_fall
-        truncated = not terminated and self._steps >= self.max_steps
-        return self._observation(), float(reward), terminated, truncated, self._info(fell, reset, q, margin, v)
+        truncated = not terminated and self._steps + self._refusals >= self.max_steps
+        return self._observation(), float(reward), terminated, truncated, self._info(fell, reset, q, margin)
 
     def render(self):
         if self.render_mode == "ansi":
@@ -153,7 +218,8 @@ class _Walk(gymnasium.Env):
         return self._state
 
     def _observation(self) -> np.ndarray:
-        return np.array([*decode(self._state), self._commanded_speed(), self.deficient], dtype=np.int64)
+        return np.array([*decode(self._state), self._commanded_speed(), self.deficient, self._attempts],
+                        dtype=np.int64)
 
     def _mask(self, p: int, v: int) -> tuple[np.ndarray, np.ndarray]:
         """The action mask from P at v and the actions it marks (kept for the states visited)."""
@@ -170,12 +236,19 @@ class _Walk(gymnasium.Env):
             m = self._masks[key] = (mask.astype(np.int8), np.flatnonzero(mask))
         return m
 
-    def _info(self, fell: bool, reset: bool, tried: int | None = None, margin=None, v=None) -> dict:
-        mask, actions = self._mask(self._state, self._speed_in_use())
-        return {"action_mask": mask.copy(), "legal_actions": actions.copy(),
-                "state": self._state, "speed_in_use": self._speed_in_use(), "tried": tried,
-                "margin": margin, "fell": fell, "reset": reset, "falls": self._falls,
-                "attempt": self._attempts, "steps": self._steps, "step_completed": (not fell) or reset}
+    def legal_actions(self) -> np.ndarray:
+        """The actions the current mask marks, as indices (what ``np.flatnonzero(info["action_mask"])`` gives)."""
+        return self._mask(self._state, self._speed_in_use())[1]
+
+    def _info(self, fell: bool, reset: bool, tried: int = NO_STATE, margin=None, refused: bool = False) -> dict:
+        """The same keys and types at every call (module doc: sentinels and flags, never None)."""
+        mask = self._mask(self._state, self._speed_in_use())[0]
+        stepped = tried != NO_STATE
+        return {"action_mask": mask.copy(), "state": int(self._state), "speed_in_use": int(self._speed_in_use()),
+                "attempt": int(self._attempts), "stepped": stepped, "tried": int(tried),
+                "supported": margin is not None, "margin": NO_MARGIN if margin is None else float(margin),
+                "fell": bool(fell), "reset": bool(reset), "refused": bool(refused), "falls": int(self._falls),
+                "steps": int(self._steps), "step_completed": stepped and ((not fell) or reset)}
 
 
 class FreeGaitEnv(_Walk):
@@ -188,7 +261,7 @@ class FreeGaitEnv(_Walk):
         speed = options.get("speed")
         epochs = [e for e in self.setup.experiment.epochs if not e.deficient_legs]
         if speed is not None:
-            if speed not in SPEEDS:
+            if not _is_int(speed) or speed not in SPEEDS:
                 raise ValueError(f"{self.env_id}: speed={speed!r} (the model has speeds 1, 2, 3, 4)")
             epochs = [replace(epochs[0] if epochs else self.setup.experiment.epochs[0], speed=speed, steps=1)]
         if not epochs:
@@ -227,7 +300,7 @@ class FiveLeggedEnv(_Walk):
     def _configure(self, options) -> None:
         failing = [e for e in self.setup.experiment.epochs if e.deficient_legs]
         leg = options.get("deficient_leg", failing[0].deficient_legs[0] if failing else 6)
-        if leg not in range(1, LEGS + 1):
+        if not _is_int(leg) or leg not in range(1, LEGS + 1):
             raise ValueError(f"{self.env_id}: deficient_leg={leg!r} (legs are numbered 1..6)")
         self.deficient = int(leg)
         self.default_steps = failing[0].steps if failing else 100
