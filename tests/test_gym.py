@@ -194,3 +194,104 @@ def test_any_walk_keeps_the_robot_on_stable_states(seed, env_id):
         else:
             assert env.state == A.next_state(decode(p), v, env.tables.rule, a)
             assert env._margins[env.state] >= env.robot.min_margin_cm
+
+
+@pytest.mark.parametrize("env_id, kwargs, says", [
+    ("fggrl/FiveLegged-v0", {"terminate_on_fall": "no"}, "terminate_on_fall='no' (expected True or False)"),
+    ("fggrl/FreeGait-v0", {"speed": True}, "speed=True"), ("fggrl/FreeGait-v0", {"max_steps": True}, "max_steps=True"),
+    ("fggrl/FreeGait-v0", {"speed": 2.0}, "speed=2.0"), ("fggrl/FiveLegged-v0", {"deficient_leg": True}, "deficient_leg"),
+    ("fggrl/FreeGait-v0", {"mask": ["good"]}, "mask=['good']"), ("fggrl/FreeGait-v0", {"outside_mask": "ignore"},
+                                                                 "outside_mask='ignore'")])
+def test_options_of_the_wrong_type_are_refused_not_coerced(env_id, kwargs, says):
+    with pytest.raises(ValueError) as exc:
+        gymnasium.make(env_id, **kwargs)
+    assert says in str(exc.value) and "\n" not in str(exc.value)
+
+
+@pytest.mark.parametrize("env_id, options, says", [
+    ("fggrl/FreeGait-v0", {"state": 123}, "expected a state such as '1-1-1-1-1-1'"),
+    ("fggrl/FreeGait-v0", {"state": (1, 1, 1, 1, 1, True)}, "expected a state"),
+    ("fggrl/FreeGait-v0", {"state": "0-0-0-0-0-0"}, "[0 0 0 0 0 0] has no support on a side"),
+    ("fggrl/FiveLegged-v0", {"state": "0-1-0-1-0-1"}, "[0 1 0 1 0 X]"),
+    ("fggrl/FreeGait-v0", "state", "reset options='state' (expected a dict)")])
+def test_reset_refuses_a_start_the_robot_cannot_stand_on(env_id, options, says):
+    env = gymnasium.make(env_id).unwrapped
+    with pytest.raises(ValueError) as exc:
+        env.reset(options=options)
+    assert says in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_stable_start_given_as_six_leg_states_is_taken():
+    env = gymnasium.make("fggrl/FreeGait-v0").unwrapped
+    obs, info = env.reset(options={"state": np.array([3, 0, 3, 0, 3, 3])})
+    assert obs.tolist()[:6] == [3, 0, 3, 0, 3, 3] and not info["stepped"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_stepping_before_reset_is_a_clear_error(env_id):
+    env = gymnasium.make(env_id).unwrapped
+    with pytest.raises(gymnasium.error.ResetNeeded, match="call reset"):
+        env.step(0)
+
+
+def _outside(info) -> int:
+    return int(np.flatnonzero(info["action_mask"] == 0)[0])
+
+
+def test_an_action_outside_the_mask_is_an_error_under_outside_mask_error():
+    env = gymnasium.make("fggrl/FreeGait-v0", mask="good", outside_mask="error").unwrapped
+    _, info = env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action \d+ is outside the good mask from \[1 1 1 1 1 1\] at v=1"):
+        env.step(_outside(info))
+    assert env.state == INITIAL  # nothing happened
+    env.step(int(np.flatnonzero(info["action_mask"])[0]))  # a masked action still moves
+
+
+def test_an_action_outside_the_mask_is_refused_with_the_give_up_reward_under_outside_mask_penalty():
+    env = gymnasium.make("fggrl/FiveLegged-v0", outside_mask="penalty", max_steps=3).unwrapped
+    _, info = env.reset(seed=0)
+    for k in (1, 2):
+        obs, r, term, trunc, info = env.step(_outside(info))
+        assert info["refused"] and not info["stepped"] and not info["step_completed"]
+        assert r == env.learning.give_up_reward and env.state == INITIAL and info["steps"] == 0
+        assert not term and not trunc
+    _, _, _, trunc, info = env.step(int(np.flatnonzero(info["action_mask"])[0]))
+    assert trunc and info["steps"] == 1 and not info["refused"]  # refusals count towards max_steps
+
+
+def test_by_default_an_action_outside_the_mask_is_the_move_it_encodes():
+    env = gymnasium.make("fggrl/FreeGait-v0", mask="good").unwrapped
+    _, info = env.reset(seed=0)
+    a = _outside(info)
+    _, _, _, _, info = env.step(a)
+    assert info["tried"] == A.next_state(decode(INITIAL), 1, env.tables.rule, a) and not info["refused"]
+
+
+def _transitions(env_id, kwargs, seed, walks=6, steps=300, drop_attempt=False):
+    """(observation, action) -> (next observation, reward) over random masked walks; conflicts found.
+    Actions are drawn among a few per observation so that the walks revisit observations."""
+    env = gymnasium.make(env_id, **kwargs).unwrapped
+    seen, conflicts, rng = {}, 0, np.random.default_rng(seed)
+    for w in range(walks):
+        obs, info = env.reset(seed=w)
+        for _ in range(steps):
+            legal = np.flatnonzero(info["action_mask"])
+            a = int(legal[rng.integers(min(3, len(legal)))])
+            nxt, r, term, trunc, info = env.step(a)
+            key = (tuple(obs[:-1] if drop_attempt else obs), a)
+            got = (tuple(nxt), r, term)
+            conflicts += seen.setdefault(key, got) != got
+            obs = nxt
+            if term or trunc:
+                break
+    return conflicts
+
+
+@pytest.mark.parametrize("env_id, kwargs", [("fggrl/FiveLegged-v0", {"max_steps": 300}),
+                                            ("fggrl/FreeGait-v0", {"speed": 1, "max_steps": 300})])
+def test_the_observation_is_markov_and_would_not_be_without_the_attempt_number(env_id, kwargs):
+    """The next observation and reward are a function of (observation, action): one answer each time an
+    (observation, action) pair comes back. Without the attempt number the same pair at P(n) leads either
+    back to P(n) (attempts left) or to [1 1 1 1 1 1] (the last attempt, section 5 Step 6)."""
+    assert _transitions(env_id, kwargs, seed=0) == 0
+    assert _transitions(env_id, kwargs, seed=0, drop_attempt=True) > 0

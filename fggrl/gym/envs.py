@@ -162,7 +162,8 @@ class _Walk(gymnasium.Env):
         margin = self._margins[code]
         if margin is None or margin < self._min_margin:
             why = "has no support on a side" if margin is None else f"has a margin of {margin:g} cm"
-            raise ValueError(f"{self.env_id}: reset option state {fmt(code)} {why}: the robot cannot stand on it "
+            shown = fmt(code, deficient=[self.deficient] if self.deficient else [])
+            raise ValueError(f"{self.env_id}: reset option state {shown} {why}: the robot cannot stand on it "
                              f"(the minimum is {self.robot.min_margin_cm:g} cm)")
         return code
 
