@@ -5,6 +5,13 @@ engine's public episode API, ``fggrl.batch.engine.run_episode(setup, seed, episo
 kernel with the same API can take its place here. ``task_setup`` poses a benchmark task as a
 one-epoch experiment (section 6's epochs, with another length), so FGGRL walks exactly what the
 environments pose.
+
+Action sets (``ACTION_SETS``, the environments' masks): under ``"good"`` FGGRL is the paper's, free
+state generation outputting only states good at the speed (section 3.2, Step 4: neither -1 nor -2,
+rule of neighbourhood). Under ``"legal"`` it is an ablation of section 3.2 (``EveryLegalSuccessor``):
+free state generation draws uniformly among every legal successor at the speed, and the memorized
+states it may recall on six legs are any legal successor too; the rest of FGGRL (utilities, p_u,
+falls, Steps 1-6 of section 5) is unchanged.
 """
 
 from __future__ import annotations
@@ -15,8 +22,40 @@ import numpy as np
 
 from fggrl.agents.metrics import Step
 from fggrl.episode import Setup, StepRecord
+from fggrl.learning import Selector
 from fggrl.model.state import RETURN
 from fggrl.specs.experiment import Epoch
+
+ACTION_SETS = ("legal", "good")  # as the environments' masks (fggrl.gym.envs.MASKS)
+
+
+class _LegalSets:
+    """Successor sets that ignore ``good_only``: every legal successor at v."""
+
+    def __init__(self, succ):
+        self._succ = succ
+
+    def get(self, state: int, v: int, good_only: bool) -> frozenset[int]:
+        return self._succ.get(state, v, False)
+
+
+class EveryLegalSuccessor(Selector):
+    """Section 3.2 ablated: free state generation is a uniform draw among every legal successor at v
+    (one uniform of the episode's stream), not Steps 1-4's good states (module doc)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.succ = _LegalSets(self.succ)
+        self._ordered: dict[tuple[int, int], tuple[int, ...]] = {}
+
+    def _fsg(self, p: int, v: int) -> int:
+        cands = self._ordered.get((p, v))
+        if cands is None:
+            cands = self._ordered[(p, v)] = tuple(sorted(self.succ.get(p, v, False)))
+        q = cands[min(int(self.uniform() * len(cands)), len(cands) - 1)]
+        if self.trace is not None:
+            self._note(q, "fsg", True, f"drawn among {len(cands)} legal successors")
+        return q
 
 
 class _HeldLegTables:
@@ -41,9 +80,13 @@ class _HeldLegTables:
 _HELD: dict = {}
 
 
-def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN) -> list[StepRecord]:
+def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
+                  action_set: str = "good") -> list[StepRecord]:
     """One FGGRL episode of ``setup``. ``held`` = s in 1..5: the deficient leg of the experiment is
-    locked with its foot at support position s instead of lifted (only the geometry changes)."""
+    locked with its foot at support position s instead of lifted (only the geometry changes).
+    ``action_set``: "good" (the paper's FGGRL) or "legal" (the ablation of section 3.2, module doc)."""
+    if action_set not in ACTION_SETS:
+        raise ValueError(f"action set {action_set!r} (expected one of: {', '.join(ACTION_SETS)})")
     from fggrl.batch.engine import run_episode
 
     if held != RETURN:
@@ -56,7 +99,7 @@ def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN) -> l
             tables = _HELD[key] = _HeldLegTables(setup.tables, key[1], held)
         setup = Setup(setup.robot, setup.learning, setup.experiment, dict(setup.paths))
         setup.__dict__["tables"] = tables  # Setup.tables is a cached property: this is its value
-    return run_episode(setup, seed, episode)
+    return run_episode(setup, seed, episode, selector=Selector if action_set == "good" else EveryLegalSuccessor)
 
 
 def task_setup(setup: Setup, speed: int, steps: int, deficient: int = 0) -> Setup:

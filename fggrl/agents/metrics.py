@@ -5,21 +5,30 @@ entered, its margin, and the falls before it. Against the optimum of the task:
 
 - regret in mean margin: optimum mean margin - the mean margin of the last ``tail`` steps;
 - regret in min margin: optimum min margin - the smallest margin of the last ``tail`` steps;
-- falls per 100 steps over the whole run;
+- return per step: the environment's reward (Eq. (1) or Eq. (5), -1.5 per fall) over the last
+  ``tail`` steps, per step: what the tabular agents, random and PPO maximise, beside the margins
+  they are judged on;
+- falls per 100 steps over the whole run; environment steps (robot steps and falls, the budget an
+  agent of the environments spends);
 - steps to a stable cycle: the first step from which, to the end, the walk repeats one cycle of
   states (seen at least twice) with no fall and no reinitialisation; None if it never settles.
+
+Intervals over seeds respect the bounds of what they estimate: a percentile bootstrap of the mean
+(``bootstrap_mean``: never outside the values seen, so never below 0 for a count) and, for the
+share of runs that settle, Wilson's (fggrl.batch.stats.wilson, within [0, 1]).
 """
 
 from __future__ import annotations
 
-import math
 import statistics
 from dataclasses import dataclass
+from typing import Callable
 
-# two-sided 95% quantiles of Student's t, by degrees of freedom (1..30); 1.96 beyond
-_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160, 2.145,
-        2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048,
-        2.045, 2.042)
+import numpy as np
+
+BOOTSTRAP_RESAMPLES = 10_000  # resamples of the seeds per interval (the percentiles move by < 1% of the range)
+BOOTSTRAP = "percentile bootstrap over seeds"
+WILSON = "Wilson"
 
 
 @dataclass(frozen=True)
@@ -33,9 +42,11 @@ class Step:
 @dataclass(frozen=True)
 class RunScore:
     steps: int
+    env_steps: int  # robot steps and falls, minus the give-ups (each is its last fall)
     falls_per_100: float
     tail_mean_margin: float
     tail_min_margin: float
+    tail_return: float  # the environment's reward per robot step over the tail
     regret_mean: float
     regret_min: float
     cycle_step: int | None  # 1-based
@@ -58,19 +69,35 @@ def cycle_step(run: list[Step], max_period: int = 60) -> int | None:
     return None if best is None else c + best + 1
 
 
-def score(run: list[Step], optimum_min: float, optimum_mean: float, tail: int) -> RunScore:
+def step_return(step: Step, stood: Callable[[float], float], fall: float) -> float:
+    """The environment's reward over one robot step: ``stood(margin)`` for the stable step it ends
+    with (none for a give-up), ``fall`` for each fall before it (fggrl.gym.envs)."""
+    base = 0.0 if step.reset else stood(step.margin)
+    return base + fall * step.falls
+
+
+def score(run: list[Step], optimum_min: float, optimum_mean: float, tail: int,
+          stood: Callable[[float], float] | None = None, fall: float = 0.0) -> RunScore:
+    """``stood``, ``fall``: the environment's rewards (``step_return``); without them the return is 0."""
     last = run[-tail:]
     margins = [0.0 if s.margin is None or s.reset else s.margin for s in last]
     mean, low = statistics.fmean(margins), min(margins)
-    return RunScore(len(run), 100.0 * sum(s.falls for s in run) / len(run), mean, low,
+    ret = statistics.fmean(step_return(s, stood, fall) for s in last) if stood else 0.0
+    falls = sum(s.falls for s in run)
+    env_steps = len(run) + falls - sum(s.reset for s in run)
+    return RunScore(len(run), env_steps, 100.0 * falls / len(run), mean, low, ret,
                     optimum_mean - mean, optimum_min - low, cycle_step(run))
 
 
-def mean_interval(values: list[float]) -> tuple[float, float, float]:
-    """Mean and its 95% t-interval over seeds (the interval is the mean itself for one value)."""
-    m = statistics.fmean(values)
-    if len(values) < 2:
+def bootstrap_mean(values: list[float], level: float = 0.95, resamples: int = BOOTSTRAP_RESAMPLES,
+                   seed: int = 0) -> tuple[float, float, float]:
+    """The mean over seeds and its percentile-bootstrap interval (the mean itself for one value). The
+    interval lies within the smallest and largest value, so it keeps any bound the values keep."""
+    x = np.asarray(values, dtype=float)
+    m = float(x.mean())
+    if len(x) < 2:
         return m, m, m
-    t = _T95[len(values) - 2] if len(values) - 1 <= len(_T95) else 1.96
-    half = t * statistics.stdev(values) / math.sqrt(len(values))
-    return m, m - half, m + half
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, len(x), size=(resamples, len(x)))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
+    return m, float(max(lo, x.min())), float(min(hi, x.max()))

@@ -18,12 +18,13 @@ from fggrl.specs.learning import FiveLeggedStart
 
 
 def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, sink=None,
-                trace: list | None = None) -> list[StepRecord]:
-    """One episode of ``setup``'s experiment; ``sink`` gets every utility update, ``trace`` every candidate."""
+                trace: list | None = None, selector: type[Selector] = Selector) -> list[StepRecord]:
+    """One episode of ``setup``'s experiment; ``sink`` gets every utility update, ``trace`` every candidate;
+    ``selector``: a subclass of Selector for an ablation (fggrl.agents.fggrl_agent)."""
     tables, L, exp, robot = setup.tables, setup.learning, setup.experiment, setup.robot
     uniform = uniforms_for(seed)
     table = UtilityTable(L, sink)
-    select = Selector(tables, L, table, uniform, setup.successor_sets)
+    select = selector(tables, L, table, uniform, setup.successor_sets)
     select.trace = trace
     six_margin = tables.margins_with_deficient(())[1]
     good = tables.good_lookup

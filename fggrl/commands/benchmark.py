@@ -7,9 +7,14 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("benchmark", help="agents against the exact optimum; fault tolerance of every leg")
     bsub = p.add_subparsers(dest="what", metavar="WHAT")
     bsub.required = True
-    a = bsub.add_parser("agents", help="FGGRL, Q-learning, SARSA (and masked PPO) over seeds, regret to the optimum")
-    a.add_argument("--agents", default="fggrl,q-learning,sarsa",
-                   help="comma-separated: fggrl, q-learning, sarsa, ppo (ppo needs pip install 'fggrl[agents]')")
+    a = bsub.add_parser("agents", help="FGGRL, Q-learning, SARSA, random (and masked PPO) over seeds and action sets, "
+                                       "regret to the optimum")
+    a.add_argument("--agents", default="fggrl,q-learning,sarsa,random",
+                   help="comma-separated: fggrl, q-learning, sarsa, random, ppo (ppo needs pip install "
+                        "'fggrl[agents]')")
+    a.add_argument("--action-sets", default="legal,good",
+                   help="comma-separated: legal (every legal move), good (states good at the speed, section 3.2); "
+                        "every agent runs under each (default both)")
     a.add_argument("--seeds", type=int, default=10, help="runs per agent and task (default 10)")
     a.add_argument("--steps", type=int, default=20000, help="robot steps per run (default 20000)")
     a.add_argument("--tail", type=int, default=None, help="steps judged at the end of a run (default steps/10, <= 100)")
@@ -46,7 +51,9 @@ def run_agents(args) -> int:
     from fggrl.agents.benchmark import format_report, plot, run_benchmark
 
     agents = tuple(a.strip() for a in args.agents.split(",") if a.strip())
-    b = run_benchmark(agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, args.learning)
+    action_sets = tuple(s.strip() for s in args.action_sets.split(",") if s.strip())
+    b = run_benchmark(agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, args.learning,
+                      action_sets)
     if args.plot:
         plot(b, args.plot)
     print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))
