@@ -1,8 +1,10 @@
 """Speed of the environments, the exact optimum and the agent benchmark.
 
-    .venv/bin/python bench/bench_gym.py [--agents]
+    .venv/bin/python bench/bench_gym.py [--agents] [--vector-only]
 
 - check_env on each environment plus 10,000 steps with random masked actions (target: < 2 s);
+- vector environments (gymnasium.make_vec, sync and async) of 1, 4 and 8 copies: environment steps
+  per second against one environment stepped by hand, the same random masked choices, in this run;
 - the exact optimum for each speed and objective (target: < 10 s each);
 - with --agents, the default agent benchmark (`fggrl benchmark agents`, target: < 10 min on 2 cores).
 Medians of repeats; the baseline, measured in the same process, is 10,000 random draws among 80
@@ -40,10 +42,60 @@ def env_run(env_id: str, steps: int = 10_000) -> None:
     rng = np.random.default_rng(0)
     _, info = env.reset(seed=0)
     for _ in range(steps):
-        legal = info["legal_actions"]
+        legal = np.flatnonzero(info["action_mask"])
         _, _, term, trunc, info = env.step(int(legal[rng.integers(len(legal))]))
         if term or trunc:
             _, info = env.reset()
+
+
+def one_env_rate(env_id: str, steps: int) -> float:
+    """Environment steps per second of one environment, random masked actions (no checker)."""
+    import gymnasium
+    import numpy as np
+
+    import fggrl.gym  # noqa: F401
+
+    env = gymnasium.make(env_id)
+    rng = np.random.default_rng(0)
+    _, info = env.reset(seed=0)
+    t = time.perf_counter()
+    for _ in range(steps):
+        legal = np.flatnonzero(info["action_mask"])
+        _, _, term, trunc, info = env.step(int(legal[rng.integers(len(legal))]))
+        if term or trunc:
+            _, info = env.reset()
+    rate = steps / (time.perf_counter() - t)
+    env.close()
+    return rate
+
+
+def vector_rate(env_id: str, copies: int, mode: str, steps: int) -> float:
+    """Environment steps per second of a vector of ``copies`` (steps: environment steps in all)."""
+    import gymnasium
+    import numpy as np
+
+    import fggrl.gym  # noqa: F401
+
+    envs = gymnasium.make_vec(env_id, num_envs=copies, vectorization_mode=mode)
+    rng = np.random.default_rng(0)
+    _, info = envs.reset(seed=0)
+    t = time.perf_counter()
+    for _ in range(max(1, steps // copies)):
+        actions = [int(rng.choice(np.flatnonzero(m))) for m in info["action_mask"]]
+        _, _, _, _, info = envs.step(np.array(actions))
+    rate = copies * max(1, steps // copies) / (time.perf_counter() - t)
+    envs.close()
+    return rate
+
+
+def vectors(steps: int = 8000, repeat: int = 3) -> None:
+    for env_id in ("fggrl/FreeGait-v0", "fggrl/FiveLegged-v0"):
+        one = statistics.median(one_env_rate(env_id, steps) for _ in range(repeat))
+        print(f"{env_id}: one environment {one:,.0f} steps/s (median of {repeat}, {steps:,} steps each)")
+        for mode in ("sync", "async"):
+            for copies in (1, 4, 8):
+                r = statistics.median(vector_rate(env_id, copies, mode, steps) for _ in range(repeat))
+                print(f"  {mode:<5} x{copies}: {r:>8,.0f} steps/s ({r / one:.2f}x one environment)")
 
 
 def baseline(steps: int = 10_000) -> None:
@@ -61,6 +113,9 @@ def main() -> None:
 
     tables = Setup.load().tables
     env_run("fggrl/FreeGait-v0", 100)  # warm up imports and caches
+    vectors()
+    if "--vector-only" in sys.argv:
+        return
     base = timed(baseline)
     print(f"baseline: 10,000 random draws among 80 legal actions  {base:.3f} s")
     for env_id in ("fggrl/FreeGait-v0", "fggrl/FiveLegged-v0"):
@@ -77,7 +132,7 @@ def main() -> None:
         from fggrl.agents.benchmark import run_benchmark
 
         t = time.perf_counter()
-        run_benchmark(("fggrl", "q-learning", "sarsa"), 10, 20000, 0, 2)
+        run_benchmark(("fggrl", "q-learning", "sarsa", "random"), 10, 20000, 0, 2)  # both action sets
         print(f"fggrl benchmark agents (defaults, 2 jobs): {time.perf_counter() - t:.1f} s (target < 600 s)")
 
 
