@@ -18,9 +18,10 @@ from fggrl.model.stepping import LANDING_RULES, successors
 IDS = tuple(fggrl.gym.ENVIRONMENTS)
 
 
+@pytest.mark.parametrize("outside_mask", ["move", "penalty"])
 @pytest.mark.parametrize("env_id", IDS)
-def test_check_env_passes(env_id):
-    env = gymnasium.make(env_id)
+def test_check_env_passes(env_id, outside_mask):
+    env = gymnasium.make(env_id, outside_mask=outside_mask)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # not even a warning
         check_env(env.unwrapped)
