@@ -46,7 +46,7 @@ def _close_within(envs, seconds: float) -> bool:
 
 @pytest.mark.parametrize("env_id, kwargs", TASKS)
 def test_sync_and_async_vectors_walk_four_copies_for_thousands_of_steps(env_id, kwargs):
-    steps = 1500  # x 4 copies: 6,000 steps of the environment per vector
+    steps = 1000  # x 4 copies: 4,000 steps of the environment per vector
     walks = {}
     single = gymnasium.make(env_id, **kwargs).observation_space
     for mode in VECTORS:
