@@ -89,13 +89,20 @@ def vector_rate(env_id: str, copies: int, mode: str, steps: int) -> float:
 
 
 def vectors(steps: int = 8000, repeat: int = 3) -> None:
+    """Each round measures one environment and every vector in turn, so that a change of load between
+    rounds touches them alike; medians over the rounds."""
+    configs = [(mode, copies) for mode in ("sync", "async") for copies in (1, 4, 8)]
     for env_id in ("fggrl/FreeGait-v0", "fggrl/FiveLegged-v0"):
-        one = statistics.median(one_env_rate(env_id, steps) for _ in range(repeat))
-        print(f"{env_id}: one environment {one:,.0f} steps/s (median of {repeat}, {steps:,} steps each)")
-        for mode in ("sync", "async"):
-            for copies in (1, 4, 8):
-                r = statistics.median(vector_rate(env_id, copies, mode, steps) for _ in range(repeat))
-                print(f"  {mode:<5} x{copies}: {r:>8,.0f} steps/s ({r / one:.2f}x one environment)")
+        rates: dict = {}
+        for _ in range(repeat):
+            rates.setdefault("one", []).append(one_env_rate(env_id, steps))
+            for c in configs:
+                rates.setdefault(c, []).append(vector_rate(env_id, c[1], c[0], steps))
+        one = statistics.median(rates["one"])
+        print(f"{env_id}: one environment {one:,.0f} steps/s (median of {repeat} rounds, {steps:,} steps each)")
+        for mode, copies in configs:
+            r = statistics.median(rates[(mode, copies)])
+            print(f"  {mode:<5} x{copies}: {r:>8,.0f} steps/s ({r / one:.2f}x one environment)")
 
 
 def baseline(steps: int = 10_000) -> None:
