@@ -197,7 +197,8 @@ def test_ppo_without_its_extra_is_one_line(monkeypatch):
         run_benchmark(("ppo",), 1, 100, 0, 1)
 
 
-@pytest.mark.parametrize("argv", [["--agents", "dqn"], ["--action-sets", "legal,best"]])
+@pytest.mark.parametrize("argv", [["--agents", "dqn"], ["--action-sets", "legal,best"], ["--action-sets", ""],
+                                  ["--action-sets", "good,good"]])
 def test_unknown_agent_or_action_set_is_one_line(capsys, argv):
     assert main(["benchmark", "agents", *argv, "--seeds", "1", "--steps", "50"]) == 2
     assert capsys.readouterr().err.count("\n") == 1

@@ -224,6 +224,8 @@ def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: in
     for s in action_sets:
         if s not in ACTION_SETS:
             raise UsageError(f"unknown action set {s!r} (expected some of: {', '.join(ACTION_SETS)})")
+    if not action_sets or len(set(action_sets)) != len(action_sets):
+        raise UsageError(f"--action-sets: name each of {', '.join(ACTION_SETS)} at most once, at least one")
     if "ppo" in agents:
         from fggrl.agents.ppo import require_sb3_contrib
 
