@@ -199,10 +199,12 @@ def test_any_walk_keeps_the_robot_on_stable_states(seed, env_id):
 
 @pytest.mark.parametrize("env_id, kwargs, says", [
     ("fggrl/FiveLegged-v0", {"terminate_on_fall": "no"}, "terminate_on_fall='no' (expected True or False)"),
-    ("fggrl/FreeGait-v0", {"speed": True}, "speed=True"), ("fggrl/FreeGait-v0", {"max_steps": True}, "max_steps=True"),
-    ("fggrl/FreeGait-v0", {"speed": 2.0}, "speed=2.0"), ("fggrl/FiveLegged-v0", {"deficient_leg": True}, "deficient_leg"),
-    ("fggrl/FreeGait-v0", {"mask": ["good"]}, "mask=['good']"), ("fggrl/FreeGait-v0", {"outside_mask": "ignore"},
-                                                                 "outside_mask='ignore'")])
+    ("fggrl/FreeGait-v0", {"speed": True}, "speed=True"),
+    ("fggrl/FreeGait-v0", {"max_steps": True}, "max_steps=True"),
+    ("fggrl/FreeGait-v0", {"speed": 2.0}, "speed=2.0"),
+    ("fggrl/FiveLegged-v0", {"deficient_leg": True}, "deficient_leg"),
+    ("fggrl/FreeGait-v0", {"mask": ["good"]}, "mask=['good']"),
+    ("fggrl/FreeGait-v0", {"outside_mask": "ignore"}, "outside_mask='ignore'")])
 def test_options_of_the_wrong_type_are_refused_not_coerced(env_id, kwargs, says):
     with pytest.raises(ValueError) as exc:
         gymnasium.make(env_id, **kwargs)
