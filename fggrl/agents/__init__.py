@@ -1,8 +1,11 @@
 """Agents measured against the exact optimum (fggrl.optimum) on the fggrl environments.
 
 - ``tabular``: Q-learning and SARSA with masked epsilon-greedy action selection;
-- ``fggrl_agent``: FGGRL itself (the paper's learner), run through one adapter;
+- ``random_agent``: a uniform choice within the mask, the floor;
+- ``fggrl_agent``: FGGRL itself (the paper's learner), run through one adapter, and its ablation of
+  section 3.2 under the legal action set;
 - ``ppo``: masked PPO from sb3-contrib, the optional extra ``fggrl[agents]``;
-- ``metrics``: what a run is judged by (regret in margin, falls, steps to a stable cycle);
-- ``benchmark``: every agent over seeds on the same tasks and budgets.
+- ``metrics``: what a run is judged by (regret in margin, return, falls, steps to a stable cycle) and
+  intervals that keep their bounds;
+- ``benchmark``: every agent over seeds and both action sets on the same tasks and budgets.
 """
