@@ -43,8 +43,12 @@ class _Recorder(gymnasium.Wrapper):
 def train_ppo(env, steps: int, seed: int) -> list[Step]:
     """Train MaskablePPO on ``env`` until it has walked ``steps`` robot steps; the steps walked."""
     sb3 = require_sb3_contrib()
+    import torch
     from sb3_contrib.common.wrappers import ActionMasker
 
+    # one thread per run: the benchmark runs --jobs processes, and torch's default (a thread per core in
+    # every process) trained 7 times fewer environment steps per second on 2 shared cores (docs/optimum.md)
+    torch.set_num_threads(1)
     rec = _Recorder(env)
     model = sb3.MaskablePPO("MlpPolicy", ActionMasker(rec, lambda e: e.unwrapped.action_masks()), seed=seed,
                             verbose=0)
