@@ -34,7 +34,7 @@ class _Recorder(gymnasium.Wrapper):
         obs, r, term, trunc, info = self.env.step(action)
         self._falls += info["fell"]
         if info["step_completed"]:
-            margin = None if info["reset"] else info["margin"]
+            margin = info["margin"] if info["supported"] and not info["reset"] else None
             self.run.append(Step(info["state"], margin, self._falls, info["reset"]))
             self._falls = 0
         return obs, r, term, trunc, info
@@ -43,8 +43,12 @@ class _Recorder(gymnasium.Wrapper):
 def train_ppo(env, steps: int, seed: int) -> list[Step]:
     """Train MaskablePPO on ``env`` until it has walked ``steps`` robot steps; the steps walked."""
     sb3 = require_sb3_contrib()
+    import torch
     from sb3_contrib.common.wrappers import ActionMasker
 
+    # one thread per run: the benchmark runs --jobs processes, and torch's default (a thread per core in
+    # every process) trained 7 times fewer environment steps per second on 2 shared cores (docs/optimum.md)
+    torch.set_num_threads(1)
     rec = _Recorder(env)
     model = sb3.MaskablePPO("MlpPolicy", ActionMasker(rec, lambda e: e.unwrapped.action_masks()), seed=seed,
                             verbose=0)

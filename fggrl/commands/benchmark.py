@@ -9,9 +9,14 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("benchmark", help="agents against the exact optimum; fault tolerance of every leg")
     bsub = p.add_subparsers(dest="what", metavar="WHAT")
     bsub.required = True
-    a = bsub.add_parser("agents", help="FGGRL, Q-learning, SARSA (and masked PPO) over seeds, regret to the optimum")
-    a.add_argument("--agents", type=A.names, default="fggrl,q-learning,sarsa",
-                   help="comma-separated: fggrl, q-learning, sarsa, ppo (ppo needs pip install 'fggrl[agents]')")
+    a = bsub.add_parser("agents", help="FGGRL, Q-learning, SARSA, random (and masked PPO) over seeds and action sets, "
+                                       "regret to the optimum")
+    a.add_argument("--agents", type=A.names, default="fggrl,q-learning,sarsa,random",
+                   help="comma-separated: fggrl, q-learning, sarsa, random, ppo (ppo needs pip install "
+                        "'fggrl[agents]')")
+    a.add_argument("--action-sets", type=A.names, default="legal,good",
+                   help="comma-separated: legal (every legal move), good (states good at the speed, section 3.2); "
+                        "every agent runs under each (default both)")
     a.add_argument("--seeds", type=A.bounded(1, A.MAX_SEEDS), default=10,
                    help=f"runs per agent and task (default 10, at most {A.MAX_SEEDS:,})")
     a.add_argument("--steps", type=A.bounded(20, A.MAX_STEPS), default=20000,
@@ -61,7 +66,8 @@ def run_agents(args) -> int:
     learning = str(user_path(args.learning)) if args.learning else None
     if learning:
         load_learning(learning)  # a missing or malformed spec stops here, before any worker starts
-    b = run_benchmark(args.agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, learning)
+    b = run_benchmark(args.agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, learning,
+                      args.action_sets)
     if out is not None:
         plot(b, out)
     print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))
