@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from fggrl.cli import main
 from fggrl.errors import SpecError
 from fggrl.rng import episode_seeds
-from fggrl.search import optimize, study
+from fggrl.search import optimize
 from fggrl.search.effects import effects
 from fggrl.search.objective import binomial_deviance, summed_deviance
 from fggrl.search.spec import load_search, scaled_rungs
@@ -44,7 +44,7 @@ def search(path, storage, trials, *more):
 
 def finished_values(db: Path, name: str = "tiny") -> dict[int, float]:
     s = optuna.load_study(study_name=name, storage=f"sqlite:///{db}")
-    return {t.number: t.value for t in optimize.finished(s)}
+    return {t.number: t.values for t in optimize.complete(s)}
 
 
 # --- the objective ----------------------------------------------------------------------------------
@@ -134,96 +134,106 @@ def test_bad_search_spec_is_one_line(tmp_path, capsys, space, key):
     assert len(err) == 1 and key in err[0] and "tiny.toml" in err[0]
 
 
-@pytest.mark.parametrize("url", ["sqlite:////no/such/dir/study.db", "nosuchdb://nowhere"])
-def test_storage_that_cannot_be_opened(tmp_path, capsys, url):
+@pytest.mark.parametrize("url, says", [
+    ("sqlite:////no/such/dir/study.db", "cannot open the storage"),
+    ("nosuchdb://nowhere", "cannot open the storage"),
+    ("sqlite:///:memory:", "in memory"),
+    ("sqlite://", "in memory"),
+])
+def test_storage_that_cannot_hold_a_study(tmp_path, capsys, url, says):
     assert search(tiny(tmp_path), url, 1) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "cannot open the storage" in err[0]
+    assert len(err) == 1 and says in err[0]
 
 
-def test_study_made_with_another_space_is_refused_and_kept(tmp_path, capsys):
+def _refused(capsys, path, url, says, trials=1) -> None:
+    capsys.readouterr()
+    assert search(path, url, trials) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0], err
+
+
+def test_a_sqlite_file_of_another_program_is_refused_untouched(tmp_path, capsys):
+    db = tmp_path / "other.db"
+    with sqlite3.connect(db) as con:
+        con.execute("create table notes (body text)")
+        con.execute("insert into notes values ('keep me')")
+    before = db.read_bytes()
+    _refused(capsys, tiny(tmp_path), f"sqlite:///{db}", "another program")
+    assert db.read_bytes() == before
+    text = tmp_path / "text.db"
+    text.write_text("not a database\n")
+    _refused(capsys, tiny(tmp_path), f"sqlite:///{text}", "not a SQLite file")
+    assert text.read_text() == "not a database\n"
+
+
+@pytest.mark.parametrize("directions", [["maximize"], ["minimize"], ["minimize", "maximize"]])
+def test_a_study_of_the_same_name_with_other_directions_is_refused_and_kept(tmp_path, capsys, directions):
+    db = tmp_path / "s.db"
+    s = optuna.create_study(storage=f"sqlite:///{db}", study_name="tiny", directions=directions)
+    s.set_user_attr("fggrl_fingerprint", "x")  # even one that claims to be fggrl's
+    s.optimize(lambda t: [t.suggest_float("x", 0, 1)] * len(directions), n_trials=2)
+    _refused(capsys, tiny(tmp_path), f"sqlite:///{db}", "optimizes")
+    assert len(optuna.load_study(study_name="tiny", storage=f"sqlite:///{db}").trials) == 2
+    other = optuna.create_study(storage=f"sqlite:///{tmp_path / 'b.db'}", study_name="tiny",
+                                directions=["minimize", "minimize"])
+    assert other.user_attrs == {}
+    _refused(capsys, tiny(tmp_path), f"sqlite:///{tmp_path / 'b.db'}", "not made by fggrl search")
+
+
+def test_study_made_with_another_space_or_grading_is_refused_and_kept(tmp_path, capsys, monkeypatch):
     db = tmp_path / "s.db"
     assert search(tiny(tmp_path), f"sqlite:///{db}", 2) == 0
     before = finished_values(db)
     rows = (tmp_path / "trials.csv").read_text()
     other = tiny(tmp_path, '"learning.readings.p_u" = ["mean", "sum-capped"]\n', name="tiny")
-    capsys.readouterr()
-    assert search(other, f"sqlite:///{db}", 4) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "another search space" in err[0]
+    _refused(capsys, other, f"sqlite:///{db}", "another search space", 4)
+    from fggrl.specs import grades
+    from fggrl.specs.learning import PU
+
+    changed = dict(grades.READING_GRADES["p_u"])
+    changed[PU.MAX] = grades.Graded(grades.Grade.READING, "4.2", "regraded")
+    monkeypatch.setitem(grades.READING_GRADES, "p_u", changed)
+    _refused(capsys, tiny(tmp_path), f"sqlite:///{db}", "another grading", 4)
     assert finished_values(db) == before
     assert (tmp_path / "trials.csv").read_text() == rows
 
 
-# --- a search: JSON, CSV, resume --------------------------------------------------------------------
-
-def test_search_json_csv_and_resume_after_an_interruption(tmp_path, capsys, monkeypatch):
+def test_two_searches_in_one_folder_and_a_csv_folder_are_refused_before_a_trial(tmp_path, capsys):
     db = tmp_path / "s.db"
-    path = tiny(tmp_path)
-    assert search(path, f"sqlite:///{db}", 2, "--json") == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["trials"] == 2
-    best = out["best"]
-    assert set(best["values"]) == set(load_search(path).space)
-    assert best["episodes"] == 4 and set(best["success"]) == {"A", "C", "E", "all"}
-    assert all(0 <= lo <= best["rate"][k] <= hi <= 1 for k, (lo, hi) in best["ci95"].items())
-    first = finished_values(db)
-    assert len(first) == 2
+    assert search(tiny(tmp_path), f"sqlite:///{db}", 1) == 0
+    rows = (tmp_path / "trials.csv").read_text()
+    second = tiny(tmp_path, '"learning.readings.draw" = ["proportional", "greedy"]\n', name="second")
+    _refused(capsys, second, f"sqlite:///{db}", "already holds the search 'tiny'")
+    _refused(capsys, second, f"sqlite:///{tmp_path / 'other.db'}", "trials of another search")
+    assert (tmp_path / "trials.csv").read_text() == rows
+    assert not (tmp_path / "other.db").exists() or "second" not in optuna.get_all_study_names(
+        f"sqlite:///{tmp_path / 'other.db'}")
+    folder = tmp_path / "f"
+    (folder / "trials.csv").mkdir(parents=True)
+    _refused(capsys, tiny(folder), f"sqlite:///{folder / 's.db'}", "is a folder")
+    assert not (folder / "s.db").exists() or not optuna.get_all_study_names(f"sqlite:///{folder / 's.db'}")
 
-    calls = {"n": 0}
-    real = study.success_counts
 
-    def interrupted(*a, **kw):  # the next trial is interrupted in its first rung
-        calls["n"] += 1
-        raise KeyboardInterrupt
+def test_a_space_value_without_a_grade_is_refused(tmp_path, capsys, monkeypatch):
+    from fggrl.specs import grades
 
-    monkeypatch.setattr(optimize, "success_counts", interrupted)
-    assert search(path, f"sqlite:///{db}", 4) == 130
-    interrupted_at = finished_values(db)
-    assert {k: interrupted_at[k] for k in first} == first  # the interruption lost nothing
-    assert len(interrupted_at) < 4 and calls["n"] == 1  # and stopped the search at its first new run
-    states = [t.state.name for t in optuna.load_study(study_name="tiny", storage=f"sqlite:///{db}").trials]
-    assert states.count("FAIL") == 1
+    monkeypatch.setitem(grades.CONSTANT_GRADES, "selection.memorized_state_probability",
+                        {0.5: grades.CONSTANT_GRADES["selection.memorized_state_probability"][0.5]})
+    path = tiny(tmp_path, '"learning.selection.memorized_state_probability" = [0.5, 0.75]\n')
+    _refused(capsys, path, f"sqlite:///{tmp_path / 's.db'}", "no grade")
+    _refused(capsys, tiny(tmp_path, '"learning.utilities.evaporation" = [0.9, 0.8]\n'),
+             f"sqlite:///{tmp_path / 's.db'}", "no grade")
+    assert not (tmp_path / "s.db").exists()
 
-    monkeypatch.setattr(optimize, "success_counts", real)
-    capsys.readouterr()
-    assert search(path, f"sqlite:///{db}", 4, "--json") == 0
-    out = json.loads(capsys.readouterr().out)
-    after = finished_values(db)
-    assert out["trials"] == 4 and len(after) == 4
-    assert {k: after[k] for k in interrupted_at} == interrupted_at  # it continued where it stopped
-    with open(tmp_path / "trials.csv") as fh:
-        rows = list(csv.DictReader(fh))
-    assert sorted(int(r["trial"]) for r in rows if r["state"] in ("COMPLETE", "PRUNED")) == sorted(after)
-    assert {r["state"] for r in rows} <= {"COMPLETE", "PRUNED", "FAIL"}
-    # confirmation results are stored, not re-run, when the study is asked again
-    with sqlite3.connect(db) as con:
-        keys = [k for (k,) in con.execute("select key from study_user_attributes")]
-    assert any(k.startswith("fggrl_confirmation:") for k in keys)
-
+# --- the pruner and the effects ---------------------------------------------------------------------
 
 def test_first_trial_is_the_literal_reading(tmp_path):
     db = tmp_path / "s.db"
     assert search(tiny(tmp_path), f"sqlite:///{db}", 1) == 0
     s = optuna.load_study(study_name="tiny", storage=f"sqlite:///{db}")
     assert s.trials[0].params == {"learning.readings.p_u": "mean", "learning.readings.own_transitions_six": False}
-
-
-# --- the pruner and the effects ---------------------------------------------------------------------
-
-def test_rung_pruner_keeps_only_the_best_share():
-    s = optuna.create_study(pruner=optimize.RungPruner(keep=0.34))
-    verdicts = []
-
-    def objective(trial):
-        value = [5.0, 1.0, 9.0, 0.5, 8.0, 7.0][trial.number]
-        trial.report(value, 10)
-        verdicts.append(trial.should_prune())
-        return value
-
-    s.optimize(objective, n_trials=6)
-    # 5 is first (kept); 1 best of 2; 9 not in the best 1 of 3; 0.5 best; 8 and 7 not in the best 2
-    assert verdicts == [False, False, True, False, True, True]
+    assert s.trials[0].user_attrs["literal"] is True
 
 
 def test_effects_find_the_key_that_drives_the_response():
@@ -264,13 +274,123 @@ def test_section6_profile_is_a_point_of_the_space_with_literal_criteria(capsys):
     assert json.loads(capsys.readouterr().out)["specs"]["learning"] == str(profile)
 
 
-def test_two_processes_share_one_study(tmp_path):
+# --- the search: determinism, the front, resume ---------------------------------------------------
+
+SPACE3 = ('"learning.readings.p_u" = ["mean", "sum-capped", "max"]\n'
+          '"learning.readings.draw" = ["proportional", "greedy"]\n'
+          '"learning.readings.history_at_reset" = ["clear", "keep"]\n'
+          '"learning.readings.own_transitions_six" = [false, true]\n')
+
+
+def trials_of(db: Path, name: str = "tiny") -> list:
+    s = optuna.load_study(study_name=name, storage=f"sqlite:///{db}")
+    return [(t.number, t.state.name, t.params, t.values, optimize.info(t).get("counts")) for t in s.trials]
+
+
+def test_the_same_trials_front_and_best_for_any_jobs(tmp_path, capsys):
+    outs = []
+    for jobs in ("1", "2"):
+        folder = tmp_path / jobs
+        folder.mkdir()
+        path = tiny(folder, SPACE3, extra="batch = 3\n")
+        assert main(["search", str(path), "--trials", "7", "--storage", f"sqlite:///{folder / 's.db'}",
+                     "--jobs", jobs, "--json"]) == 0
+        outs.append((json.loads(capsys.readouterr().out), trials_of(folder / "s.db")))
+    (a, ta), (b, tb) = outs
+    assert ta == tb and len(ta) == 7
+    assert a["front"] == b["front"] and a["best"] == b["best"] and a["profile"] == b["profile"]
+
+
+def test_a_small_study_reports_the_front_of_what_it_holds(tmp_path, capsys):
+    path = tiny(tmp_path, SPACE3)
+    assert search(path, f"sqlite:///{tmp_path / 's.db'}", 6, "--json") == 0
+    out = json.loads(capsys.readouterr().out)
+    spec = load_search(path)
+    assert [e["count"] for e in out["front"]] == list(range(spec.max_departures() + 1)) == [0, 1, 2, 3]
+    held = [e for e in out["front"] if e["trial"] is not None]
+    assert held and out["best"] in held and out["profile"] in held
+    for e in held:
+        assert len(e["departures"]) == e["count"] and e["departures"] == spec.departures(e["readings"])
+        assert set(e["confirmed"]) == {"A", "C", "E", "all"}
+        assert all(lo <= c["per_1000"] <= hi for c in e["confirmed"].values() for lo, hi in [c["ci95"]])
+        assert e["episodes"] == spec.replicates * spec.confirmation_episodes
+    assert out["best"]["deviance"] == min(e["deviance"] for e in held)
+    assert out["profile"]["count"] <= out["best"]["count"]
+
+
+def test_the_profile_rule_takes_the_fewest_departures_within_noise():
+    from fggrl.search import front
+
+    def e(count, dev, se):
+        return {"count": count, "trial": count, "deviance": dev, "deviance_se": se}
+
+    entries = [e(0, 900.0, 5.0), e(1, 80.0, 4.0), e(2, 75.0, 3.0), {"count": 3, "trial": None}, e(4, 70.0, 2.0)]
+    assert front.best_entry(entries)["count"] == 4
+    # within noise of 70: at most 70 + 2 sqrt(se^2 + 2^2), i.e. 78.94 for se 4 and 77.21 for se 3
+    assert front.profile_entry(entries)["count"] == 2
+    entries[1]["deviance"] = 78.9
+    assert front.profile_entry(entries)["count"] == 1
+    entries[2]["deviance"] = 77.3
+    entries[1]["deviance"] = 79.0
+    assert front.profile_entry(entries)["count"] == 4
+
+
+def test_trials_n_is_exact_across_an_interruption_and_resume(tmp_path, capsys, monkeypatch):
+    from fggrl.search.pool import EpisodePool
+
     db = tmp_path / "s.db"
-    path = tiny(tmp_path, '"learning.readings.p_u" = ["mean", "sum-capped", "max"]\n'
-                          '"learning.readings.draw" = ["proportional", "greedy"]\n'
-                          '"learning.readings.own_transitions_six" = [false, true]\n')
-    assert main(["search", str(path), "--trials", "4", "--storage", f"sqlite:///{db}", "--jobs", "2"]) == 0
-    done = finished_values(db)
-    assert 4 <= len(done) <= 5  # two processes may each start the last trial
+    path = tiny(tmp_path, SPACE3, extra="batch = 2\n")
+    assert search(path, f"sqlite:///{db}", 2) == 0
+    first = trials_of(db)
+    real, calls = EpisodePool.tallies, {"n": 0}
+
+    def interrupted(self, *a, **kw):  # the next batch is interrupted in its first rung
+        calls["n"] += 1
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(EpisodePool, "tallies", interrupted)
+    capsys.readouterr()
+    assert search(path, f"sqlite:///{db}", 5) == 130
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["fggrl search: stopped by Ctrl-C; the study keeps every complete trial (2 of 5): "
+                   "run the same command to resume"]
+    states = [t[1] for t in trials_of(db)]
+    assert calls["n"] == 1 and states.count("COMPLETE") == 2 and states.count("FAIL") == 2
+    assert "RUNNING" not in states and trials_of(db)[:2] == first
+
+    monkeypatch.setattr(EpisodePool, "tallies", real)
+    assert search(path, f"sqlite:///{db}", 5, "--json") == 0
+    out = json.loads(capsys.readouterr().out)
+    after = trials_of(db)
+    assert out["trials"] == 5 and [t[1] for t in after].count("COMPLETE") == 5
+    assert after[:2] == first
+    failed = [t[2] for t in after if t[1] == "FAIL"]
+    assert [t[2] for t in after if t[1] == "COMPLETE"][2:4] == failed  # the interrupted batch, run again
+    assert search(path, f"sqlite:///{db}", 5) == 0  # held: nothing more runs
+    assert [t[1] for t in trials_of(db)].count("COMPLETE") == 5
     with open(tmp_path / "trials.csv") as fh:
-        assert sorted(int(r["trial"]) for r in csv.DictReader(fh)) == sorted(done)
+        rows = list(csv.DictReader(fh))
+    assert [int(r["trial"]) for r in rows] == [t[0] for t in after if t[1] == "COMPLETE"]
+
+
+def test_a_trial_left_running_by_a_kill_is_failed_and_run_again(tmp_path, capsys):
+    db = tmp_path / "s.db"
+    path = tiny(tmp_path, SPACE3, extra="batch = 2\n")
+    assert search(path, f"sqlite:///{db}", 2) == 0
+    s = optuna.load_study(study_name="tiny", storage=f"sqlite:///{db}")
+    dead = s.ask({k: optuna.distributions.CategoricalDistribution(v) for k, v in load_search(path).space.items()})
+    capsys.readouterr()
+    assert search(path, f"sqlite:///{db}", 4, "--json") == 0
+    out = json.loads(capsys.readouterr().out)
+    after = trials_of(db)
+    assert out["stale_failed"] == 1 and out["trials"] == 4
+    assert after[dead.number][1] == "FAIL" and "RUNNING" not in [t[1] for t in after]
+    assert [t[1] for t in after].count("COMPLETE") == 4
+    assert dead.params in [t[2] for t in after if t[1] == "COMPLETE"][2:]
+
+
+def test_first_trials_cover_every_level_of_departures():
+    spec = load_search(SECTION6)
+    levels = [len(spec.departures(optimize.stratified_point(spec, i))) for i in range(1, spec.startup_trials)]
+    assert set(levels) == set(range(spec.max_departures() + 1))
+    assert optimize.stratified_point(spec, 7) == optimize.stratified_point(spec, 7)

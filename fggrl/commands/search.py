@@ -1,114 +1,142 @@
-"""``fggrl search``: an optuna search over combinations of readings, confirmed on held-out seeds."""
+"""``fggrl search``: the front of fit against departures from the paper, confirmed on held-out seeds."""
 
 from __future__ import annotations
 
+import sys
+
 
 def add_parsers(sub) -> None:
-    p = sub.add_parser("search", help="search the combinations of readings for the one closest to section 6")
+    p = sub.add_parser("search", help="search the readings for the front of fit to section 6 against departures")
     p.add_argument("search", metavar="SEARCH_SPEC", help="search file, e.g. specs/searches/section6.toml")
     p.add_argument("--trials", type=int, default=200,
-                   help="trials the study should hold when done (default 200); a resumed study runs the rest")
+                   help="complete trials the study holds when done, exactly (default 200); a resumed study "
+                        "runs the rest")
     p.add_argument("--episodes", type=int, default=None,
                    help="screening episodes of a complete trial (default: the search file's last rung; "
                         "the other rungs scale with it)")
     p.add_argument("--storage", metavar="URL", default=None,
                    help="optuna storage (default sqlite:///logs/searches/NAME/study.db); trials.csv goes beside it")
     p.add_argument("--jobs", "-j", type=int, default=None,
-                   help="processes sharing the study (default and most: the CPUs this process may use)")
+                   help="worker processes (default and most: the CPUs this process may use); the results are "
+                        "the same for any number")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
     p.set_defaults(func=run)
 
 
 def _row(label: str, figures: dict, names, extra: str = "") -> str:
-    return f"{label:<14}" + "".join(f"{figures[k]:>7}" for k in names) + extra
+    return f"{label:<16}" + "".join(f"{figures[k]:>7}" for k in names) + extra
 
 
 def format_report(result: dict) -> str:
     names = list(result["paper"])
     conf = result["confirmation"]
-    lines = [f"search {result['name']}: {result['trials']} trials in the study ({result['complete']} complete, "
-             f"{result['pruned']} pruned, {result['failed']} failed); this run {result['ran']} trials "
+    lines = [f"search {result['name']}: {result['trials']} trials in the study ({result['complete']} ran every rung, "
+             f"{result['pruned']} stopped at a rung, {result['repeats']} repeats); this run {result['ran']} trials "
              f"in {result['seconds']:.0f} s",
              f"episodes: {result['episodes']['screening']} screening, {result['episodes']['confirmation']} "
              f"confirmation; study in {result['storage']}, trials in {result['csv']}", "",
-             f"confirmed on held-out seeds ({conf['replicates']} x {conf['episodes']} episodes, run seeds "
-             f"{', '.join(map(str, conf['seeds']))}); deviance per 1000 episodes, summed over {', '.join(names)}:",
-             _row("", {k: k for k in names}, names, "   deviance  screening  95% CI of each rate"),
-             _row("paper", {k: round(v * conf["episodes"]) for k, v in result["paper"].items()}, names)]
-
-    def line(label, c, screening=None):
-        per = {k: round(r * conf["episodes"]) for k, r in c["rate"].items()}
-        ci = " ".join(f"[{lo:.3f},{hi:.3f}]" for lo, hi in (c["ci95"][k] for k in names))
-        s = f"{screening:>9.1f}" if screening is not None else f"{'':>9}"
-        return _row(label, per, names, f" {c['deviance_per_1000']:>10.1f} {s}  {ci}")
-
-    if result["literal"]:
-        lines.append(line("literal", result["literal"]))
-    for c in result["confirmed"]:
-        lines.append(line(f"trial {c['trial']}", c, c["screening"]["deviance_per_1000"]))
-    best = result["best"]
-    if best:
-        lines += ["", f"best confirmed: trial {best['trial']}; its choices that differ from the shipped specs:"]
-        lines += [f"    {k} = {v!r}" for k, v in best["changed"].items()] or ["    (none)"]
-        lines.append("mean-margin criterion for A and C (reported, not searched): "
-                     + ", ".join(f"{k} {r:.3f}" for k, r in best["rate_mean_margin"].items()))
-        lines.append(f"overfit: deviance per 1000 episodes {best['screening']['deviance_per_1000']:.1f} on the "
-                     f"screening seeds, {best['deviance_per_1000']:.1f} on held-out ones "
-                     f"({best['overfit']['deviance_per_1000']:+.1f}); rates screening minus confirmation "
-                     + ", ".join(f"{k} {v:+.3f}" for k, v in best["overfit"]["rate"].items()))
-    eff = result["effects"]
-    if eff["main"]:
-        lines += ["", f"what matters ({eff['trials']} trials; share of the variance of the {eff['response']}):"]
-        for k, e in list(eff["main"].items())[:8]:
-            means = ", ".join(f"{v} {m['mean']:.0f}" for v, m in e["mean_by_value"].items())
-            lines.append(f"    {e['eta2']:.3f}  {k.removeprefix('learning.')}  (mean by value: {means})")
-        lines.append("  interactions beyond the main effects:")
-        lines += [f"    {p['eta2']:.3f}  {' x '.join(k.removeprefix('learning.') for k in p['keys'])}"
-                  for p in eff["interactions"][:5]]
+             f"the front, confirmed on held-out seeds ({conf['replicates']} x {conf['episodes']} episodes, run seeds "
+             f"{', '.join(map(str, conf['seeds']))}); per 1000 episodes, deviance summed over {', '.join(names)}:",
+             _row("departures", {k: k for k in names}, names, "   deviance (se)  trial  departing at"),
+             _row("paper", {k: round(v * 1000) for k, v in result["paper"].items()}, names)]
+    lit = result["literal"]
+    if lit:
+        lines.append(_row(f"literal ({len(lit['departures'])})", {k: round(1000 * lit["rate"][k]) for k in names},
+                          names, f" {lit['deviance_per_1000']:>8.1f} ({lit['deviance_se']:.1f})"))
+    for e in result["front"]:
+        if e["trial"] is None:
+            lines.append(f"{e['count']:<16}(no fully screened trial)")
+            continue
+        departing = ", ".join(k.removeprefix("learning.") for k in e["departures"]) or "-"
+        lines.append(_row(str(e["count"]), {k: round(e["confirmed"][k]["per_1000"]) for k in names}, names,
+                          f" {e['deviance']:>8.1f} ({e['deviance_se']:.1f}) {e['trial']:>6}  {departing}"))
+    prof = result["profile"]
+    if prof:
+        lines += ["", f"profile by the rule ({result['rule']}): trial {prof['trial']}, "
+                      f"{prof['count']} departures"]
     return "\n".join(lines)
 
 
+def _progress(study, ran, target, seconds):
+    from fggrl.search.optimize import complete
+
+    held = len(complete(study))
+    rate = ran / max(seconds, 1e-9)
+    eta = (target - held) / rate if rate > 0 else 0.0
+    print(f"{held}/{target} trials, {seconds:.0f} s, about {eta:.0f} s to go", file=sys.stderr, flush=True)
+
+
 def run(args) -> int:
+    from fggrl.errors import UsageError
+    from fggrl.signals import describe, stop_on_signals
+
+    if args.episodes is not None and args.episodes < 1:
+        raise UsageError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.trials < 0:
+        raise UsageError(f"--trials must be at least 0, got {args.trials}")
+    held = None
+    with stop_on_signals():
+        try:
+            return _search(args)
+        except KeyboardInterrupt as exc:
+            name, code = describe(exc)
+            held = getattr(exc, "held", None)
+            print(f"fggrl search: stopped by {name}; the study keeps every complete trial"
+                  + (f" ({held})" if held is not None else "") + ": run the same command to resume",
+                  file=sys.stderr, flush=True)
+            return code
+
+
+def _search(args) -> int:
     import json
 
     from fggrl.commands.montecarlo import job_count
+    from fggrl.search import front as fr
     from fggrl.search import optimize
+    from fggrl.search import storage as st
     from fggrl.search.confirm import confirm
     from fggrl.search.effects import study_effects
+    from fggrl.search.pool import EpisodePool
     from fggrl.search.spec import load_search
 
-    if args.episodes is not None and args.episodes < 1:
-        from fggrl.errors import UsageError
-
-        raise UsageError(f"--episodes must be at least 1, got {args.episodes}")
     spec = load_search(args.search, args.episodes)
-    url = args.storage or optimize.default_storage(spec)
-    if args.storage is None:
-        optimize.csv_path(url, spec).parent.mkdir(parents=True, exist_ok=True)
     jobs = job_count(args.jobs, "local")
-    ran = optimize.run_search(spec, url, args.trials, jobs, args.episodes)
-    study = optimize.make_study(spec, optimize.open_storage(url))
-    trials = study.get_trials(deepcopy=False)
-    states = [t.state.name for t in trials]
-    confirmation = confirm(spec, study, jobs)
-    confirmed = confirmation["confirmed"]
-    best = None
-    if confirmed:
-        b = confirmed[0]
-        best = {**b, "changed": {k: v for k, v in b["values"].items() if spec.literal.get(k) != v}}
-    n_confirm = sum(c["episodes"] for c in confirmed) + (confirmation["literal"]["episodes"]
-                                                          if confirmation["literal"] else 0)
+    url = args.storage or st.default_storage(spec.name)
+    if args.storage is None:
+        st.csv_path(url, spec.name).parent.mkdir(parents=True, exist_ok=True)
+    st.check_url(url)
+    lock = st.Lock(url)
+    try:
+        storage = st.open_storage(url)
+        st.check_study(storage, spec, url)
+        with EpisodePool(jobs, spec.base.setup(spec.literal)) as pool:
+            study = optimize.make_study(spec, storage, url)
+            try:
+                ran = optimize.run_search(spec, study, pool, args.trials, url, _progress)
+            except KeyboardInterrupt as exc:
+                exc.held = f"{len(optimize.complete(study))} of {args.trials}"
+                raise
+            confirmation = confirm(spec, study, pool)
+    finally:
+        lock.release()
+    trials = optimize.complete(study)
+    attrs = [optimize.info(t) for t in trials]
+    repeats = sum("duplicate_of" in a for a in attrs)
+    full = sum(a.get("reached") == spec.rungs[-1] and "duplicate_of" not in a for a in attrs)
+    entries = fr.front(confirmation["confirmed"], spec.max_departures(), spec.figures)
+    best, prof = fr.best_entry(entries), fr.profile_entry(entries)
+    confirmed_episodes = sum(v["episodes"] for k, v in study.user_attrs.items() if k.startswith("fggrl_confirmation:"))
     result = {
-        "name": spec.name, "spec": spec.source, "storage": url, "csv": str(optimize.csv_path(url, spec)),
-        "trials": states.count("COMPLETE") + states.count("PRUNED"), "complete": states.count("COMPLETE"),
-        "pruned": states.count("PRUNED"), "failed": states.count("FAIL"), "ran": ran["ran"],
-        "seconds": round(ran["seconds"], 1),
-        "study_seconds": round(study.user_attrs.get("fggrl_wall_seconds", 0.0), 1),
-        "episodes": {"screening": sum(t.user_attrs.get("episodes", 0) for t in trials), "confirmation": n_confirm},
-        "paper": spec.figures,
+        "name": spec.name, "spec": spec.source, "storage": url, "csv": str(st.csv_path(url, spec.name)),
+        "trials": len(trials), "complete": full, "pruned": len(trials) - full - repeats, "repeats": repeats,
+        "ran": ran["ran"], "stale_failed": ran["stale"], "seconds": round(ran["seconds"], 1),
+        "study_seconds": round(study.user_attrs.get(optimize.WALL, 0.0), 1),
+        "episodes": {"screening": sum(a.get("episodes", 0) for a in attrs), "confirmation": confirmed_episodes},
+        "paper": spec.figures, "max_departures": spec.max_departures(),
         "confirmation": {"replicates": spec.replicates, "episodes": spec.confirmation_episodes,
                          "seeds": spec.confirmation_seeds(), "screening_seeds": spec.screening_seeds()},
-        "best": best, "confirmed": confirmed, "literal": confirmation["literal"],
+        "front": entries, "best": best, "rule": fr.RULE, "profile": prof,
+        "confirmed": confirmation["confirmed"], "literal": confirmation["literal"],
         "effects": study_effects(study, spec),
     }
     print(json.dumps(result, indent=2) if args.json else format_report(result))

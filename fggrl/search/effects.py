@@ -1,6 +1,6 @@
 """Which parts of the reading matter: an ANOVA-style share of the variance of the trials' deviance.
 
-Every trial, pruned or not, reports its deviance at the first rung (the same episodes for all), so
+Every trial, stopped at a rung or not, has its deviance per 1000 episodes at the first rung (the same episodes for all), so
 that is the response. For a key, its main effect is eta^2 = SS_between / SS_total over the groups of
 its values; a pair's interaction is what the cells of the pair explain beyond the two main effects,
 eta^2(a x b) - eta^2(a) - eta^2(b). The sampler does not draw values uniformly (TPE draws the
@@ -50,9 +50,9 @@ def effects(rows: list[tuple[dict, float]], keys: list[str], top_pairs: int = 8)
 
 
 def study_effects(study, spec) -> dict:
-    step = spec.rungs[0]
-    rows = [(t.params, t.intermediate_values[step] if step in t.intermediate_values else t.value)
-            for t in study.get_trials(deepcopy=False)
-            if t.state.name in ("COMPLETE", "PRUNED") and "duplicate_of" not in t.user_attrs
-            and (step in t.intermediate_values or t.user_attrs.get("episodes") == step)]
-    return effects([(p, y) for p, y in rows if y is not None], list(spec.space))
+    from fggrl.search.optimize import complete, info
+
+    step = str(spec.rungs[0])
+    rows = [(t.params, info(t)["rungs"][step]) for t in complete(study)
+            if "duplicate_of" not in info(t) and step in info(t).get("rungs", {})]
+    return effects(rows, list(spec.space))

@@ -1,264 +1,251 @@
-"""The optuna study: a TPE sampler over the categorical space, rungs of screening episodes, SQLite storage.
+"""The study: seeded batches of suggested trials, screened in rungs, told back in trial order.
 
-A trial draws one value per key of the space, builds the Setup and runs the screening rungs: rung k
-adds the episodes up to ``rungs[k]`` with run seed ``screening_seed + k``, so every trial meets the
-same episodes (common random numbers) and the objective (``fggrl.search.objective``) is computed on
-the cumulative counts. Between rungs, ``RungPruner`` stops a trial unless its deviance is among the
-best ``keep`` of the trials that reached that rung. A trial that runs every rung is COMPLETE and its
-value is the deviance at ``rungs[-1]`` episodes.
+The study has two objectives, both minimized (optuna's multi-objective TPE sampler): a trial's
+deviance per 1000 episodes (``fggrl.search.objective``) and its number of departures from the text
+(``fggrl.specs.grades``). So the sampler looks for the front of fit against departures, not only
+for the best fit.
 
-The study lives in an optuna storage (SQLite by default), named after the search and stamped with the
-fingerprint of its space, so an interrupted search resumes where it stopped, two processes (``--jobs``)
-share it, and a storage made for another space is refused before anything is written. Each finished
-trial is appended to ``trials.csv`` beside the storage.
+The first ``startup_trials`` trials are random points drawn level by level (``stratified_point``);
+then the sampler takes over. Trials come in batches of ``[sampler] batch``. Batch b is suggested by a sampler seeded with
+(sampler seed, trials complete before it), all its trials before any runs (constant liar: each
+suggestion knows the others are pending); the batch's episodes then run together on the search's
+workers (``fggrl.search.pool``), and the results are told back in trial order. Nothing depends on
+which worker finishes first, so the same spec, seed and ``--trials N`` give the same trials for any
+``--jobs``.
+
+Rungs: rung k adds the episodes up to ``rungs[k]`` with run seed ``screening_seed + k``, so every
+trial meets the same episodes. Between rungs a trial goes on only if its deviance is among the best
+``keep`` of the trials *with as many departures* that reached the rung (itself and the earlier trials
+of its batch included): a trial competes with its own level of the front. A trial stopped at a rung
+is told with its deviance there (per 1000 episodes, so comparable); only trials that ran every rung
+are candidates for confirmation. A trial that draws a combination already run repeats its figures
+without running an episode.
+
+``--trials N`` is the number of complete trials the study holds, exactly. Trials left RUNNING by a
+killed search are failed when the study is opened again, and the trials of an interrupted batch are
+run again, with the same values, first.
 """
 
 from __future__ import annotations
 
-import csv
-import multiprocessing
-import sys
 import time
-import warnings
-from pathlib import Path
 
+import numpy as np
 import optuna
+from optuna.distributions import CategoricalDistribution
+from optuna.trial import TrialState
 
 from fggrl.errors import UsageError
-from fggrl.search.objective import summed_deviance
-from fggrl.search.spec import SearchSpec, load_search
-from fggrl.search.study import success_counts
-from fggrl.specs.paths import LOGS_DIR
+from fggrl.search import storage as st
+from fggrl.search.objective import per_1000, summed_deviance
+from fggrl.search.spec import SearchSpec
+from fggrl.search.study import counts
 
-FINGERPRINT = "fggrl_fingerprint"
-FINISHED = ("COMPLETE", "PRUNED")
-
-
-optuna.logging.set_verbosity(optuna.logging.ERROR)  # an interrupted trial is reported once, by the command
+ATTRS = "fggrl"  # one user attribute per trial (one storage write): episodes, counts, rungs, departures
+WALL = "fggrl_wall_seconds"
 
 
-def default_storage(spec: SearchSpec) -> str:
-    return f"sqlite:///{LOGS_DIR / 'searches' / spec.name / 'study.db'}"
+def sampler_for(spec: SearchSpec, complete: int) -> optuna.samplers.BaseSampler:
+    seed = int(np.random.SeedSequence([spec.sampler_seed, complete]).generate_state(1)[0])
+    return optuna.samplers.TPESampler(seed=seed, n_startup_trials=spec.startup_trials, constant_liar=True)
 
 
-def csv_path(url: str, spec: SearchSpec) -> Path:
-    """trials.csv beside an SQLite file; under logs/searches/NAME for any other storage."""
-    if url.startswith("sqlite:///") and url != "sqlite:///:memory:":
-        return Path(url.removeprefix("sqlite:///")).parent / "trials.csv"
-    return LOGS_DIR / "searches" / spec.name / "trials.csv"
+def stratified_point(spec: SearchSpec, index: int) -> dict:
+    """Startup trial ``index``: a random point with ``index mod (most + 1)`` departures (seeded by the
+    sampler seed and the index), so that the first trials cover every level of the front; a uniform
+    draw would almost never make few departures (most keys have more departing values than others)."""
+    rng = np.random.default_rng([spec.sampler_seed, index])
+    departing = [k for k in spec.space if any(g.grade == "departure" for g in spec.grades[k].values())]
+    level = index % (len(departing) + 1)
+    chosen = {departing[j] for j in rng.choice(len(departing), size=level, replace=False)}
+    point = {}
+    for k, values in spec.space.items():
+        if k in departing:
+            pool = [v for v in values if (spec.grades[k][v].grade == "departure") == (k in chosen)]
+        else:
+            pool = values
+        point[k] = pool[int(rng.integers(len(pool)))]
+    return point
 
 
-def open_storage(url: str):
-    """An optuna RDB storage; one line (exit 2) if ``url`` cannot be opened."""
-    kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
-    try:
-        # a heartbeat marks the trials of a killed process failed, so that a resumed search does not wait on them
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs, heartbeat_interval=30, grace_period=120)
-    except Exception as exc:  # noqa: BLE001 - sqlalchemy and optuna raise many kinds; all are the user's to fix
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise UsageError(f"cannot open the storage {url}: {reason}") from None
-
-
-class RungPruner(optuna.pruners.BasePruner):
-    """Successive halving over explicit rungs: at a rung, a trial goes on only if its value is among the best
-    ``keep`` of the values reported at that rung by every trial so far (itself included)."""
-
-    def __init__(self, keep: float):
-        self.keep = keep
-
-    def prune(self, study, trial) -> bool:
-        step = trial.last_step
-        if step is None:
-            return False
-        mine = trial.intermediate_values[step]
-        values = sorted(t.intermediate_values[step] for t in study.get_trials(deepcopy=False)
-                        if step in t.intermediate_values and "duplicate_of" not in t.user_attrs)
-        kept = max(1, int(len(values) * self.keep))
-        return mine > values[kept - 1]
-
-
-def make_study(spec: SearchSpec, storage, worker: int = 0):
-    """The study named after the search, created or loaded; refused if it was made for another space."""
-    sampler = optuna.samplers.TPESampler(seed=spec.sampler_seed + worker, n_startup_trials=spec.startup_trials,
-                                         constant_liar=True)
-    study = optuna.create_study(storage=storage, study_name=spec.name, sampler=sampler, pruner=RungPruner(spec.keep),
-                                direction="minimize", load_if_exists=True)
-    found = study.user_attrs.get(FINGERPRINT)
-    if found is None and study.trials:
-        raise UsageError(f"study {spec.name!r} in {storage.url} was not made by fggrl search: use another --storage")
-    if found is not None and found != spec.fingerprint():
-        raise UsageError(f"study {spec.name!r} in {storage.url} was made with another search space "
-                         f"(fingerprint {found}, this spec {spec.fingerprint()}): use another --storage")
-    if found is None:
-        study.set_user_attr(FINGERPRINT, spec.fingerprint())
+def make_study(spec: SearchSpec, storage, url: str):
+    """The study named after the search, created or loaded, after every check of ``storage.check_study``."""
+    st.check_study(storage, spec, url)
+    study = optuna.create_study(storage=storage, study_name=spec.name, directions=["minimize", "minimize"],
+                                sampler=sampler_for(spec, 0), load_if_exists=True)
+    if st.FINGERPRINT not in study.user_attrs:
+        study.set_user_attr(st.GRADING, spec.grading())
         study.set_user_attr("fggrl_search", spec.describe())
         if len(spec.literal) == len(spec.space):  # the literal reading is in the space: trial 0 measures it
             study.enqueue_trial(dict(spec.literal), user_attrs={"literal": True})
+        study.set_user_attr(st.FINGERPRINT, spec.fingerprint())  # last: a study half made is not fggrl's
     return study
 
 
-def finished(study) -> list:
-    return [t for t in study.get_trials(deepcopy=False) if t.state.name in FINISHED]
+def info(t) -> dict:
+    return t.user_attrs.get(ATTRS, {})
 
 
-class Objective:
-    """One trial: the Setup of its values, screened rung by rung."""
+def complete(study) -> list:
+    return study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
 
-    def __init__(self, spec: SearchSpec):
-        self.spec = spec
 
-    def __call__(self, trial) -> float:
+def fully_screened(spec: SearchSpec, study) -> list:
+    """Complete trials that ran every rung (not repeats): the candidates for confirmation."""
+    return [t for t in complete(study) if info(t).get("episodes") == spec.rungs[-1] and "duplicate_of" not in info(t)]
+
+
+def fail_stale(study) -> int:
+    """Fail the trials a killed search left RUNNING (the lock says no other search runs on this study)."""
+    stale = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+    for t in stale:
+        study._storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+    return len(stale)
+
+
+def _key(params: dict) -> tuple:
+    return tuple(sorted((k, repr(v)) for k, v in params.items()))
+
+
+def requeue_interrupted(study) -> int:
+    """The failed trials after the last complete one (an interrupted batch) are enqueued again, in order."""
+    trials = study.get_trials(deepcopy=False)
+    last = max((t.number for t in trials if t.state is TrialState.COMPLETE), default=-1)
+    waiting = [_key(t.params) for t in trials if t.state is TrialState.WAITING]
+    again = [t for t in trials if t.state is TrialState.FAIL and t.number > last and t.params]
+    n = 0
+    for t in again:
+        if _key(t.params) in waiting:
+            waiting.remove(_key(t.params))
+            continue
+        study.enqueue_trial(dict(t.params), user_attrs={k: v for k, v in t.user_attrs.items() if k == "literal"},
+                            skip_if_exists=False)
+        n += 1
+    return n
+
+
+def _csv_rows(spec: SearchSpec, study) -> list[list]:
+    rows = []
+    for t in complete(study):
+        a = info(t)
+        state = "COMPLETE" if a.get("reached") == spec.rungs[-1] else "PRUNED"
+        rows.append([t.number, state, a.get("episodes", 0), round(t.values[0], 3), len(a.get("departures", [])),
+                     *(a.get("counts", {}).get(k, "") for k in spec.figures), a.get("duplicate_of", ""),
+                     *(t.params.get(k, "") for k in spec.space)])
+    return rows
+
+
+class Screening:
+    """One batch: the rungs of its trials, run together, and the verdicts at each rung."""
+
+    def __init__(self, spec: SearchSpec, pool, study):
+        self.spec, self.pool, self.study = spec, pool, study
+
+    def reached(self, rung: int, level: int) -> list[float]:
+        """Deviances at ``rung`` of the earlier trials with ``level`` departures (repeats left out)."""
+        out = []
+        for t in complete(self.study):
+            a = info(t)
+            if "duplicate_of" not in a and len(a.get("departures", [])) == level and str(rung) in a.get("rungs", {}):
+                out.append(a["rungs"][str(rung)])
+        return out
+
+    def run(self, values: list[dict]) -> list[dict]:
         spec = self.spec
-        values = {key: trial.suggest_categorical(key, choices) for key, choices in spec.space.items()}
-        twin = self.twin(trial, values)
-        if twin is not None:
-            return self.repeat(trial, twin)
-        setup = spec.base.setup(values)
-        totals = dict.fromkeys(spec.figures, 0)
+        n = len(values)
+        levels = [len(spec.departures(v)) for v in values]
+        earlier = {_key(t.params): t for t in complete(self.study) if "duplicate_of" not in info(t)}
+        first: dict[tuple, int] = {}
+        results: list[dict | None] = [None] * n
+        alive = []
+        for i, v in enumerate(values):
+            k = _key(v)
+            if k in earlier:
+                t = earlier[k]
+                results[i] = {**info(t), "episodes": 0, "duplicate_of": t.number, "value": t.values[0]}
+            elif k in first:
+                results[i] = {"twin": first[k]}
+            else:
+                first[k] = i
+                alive.append(i)
+        totals = {i: dict.fromkeys(spec.figures, 0) for i in alive}
+        rungs = {i: {} for i in alive}
+        reached = {}
         done = 0
-        t0 = time.time()
-        for k, (rung, seed) in enumerate(zip(spec.rungs, spec.screening_seeds())):
-            counts, _ = success_counts(setup, rung - done, seed)
-            totals = {name: totals.get(name, 0) + counts[name] for name in counts}
+        for r, (rung, seed) in enumerate(zip(spec.rungs, spec.screening_seeds())):
+            tallies = self.pool.tallies([spec.base.setup(values[i]) for i in alive], rung - done, seed)
+            for i, tally in zip(alive, tallies):
+                c, _ = counts(tally)
+                totals[i] = {k: totals[i].get(k, 0) + c[k] for k in c}
+                rungs[i][str(rung)] = per_1000(summed_deviance(totals[i], rung, spec.figures), rung)
+                reached[i] = rung
             done = rung
-            value = summed_deviance(totals, done, spec.figures)
-            last = k == len(spec.rungs) - 1
-            if not last:
-                trial.report(value, done)
-            if last or trial.should_prune():  # each storage write is a commit: the figures go once, at the end
-                trial.set_user_attr("episodes", done)
-                trial.set_user_attr("counts", totals)
-                trial.set_user_attr("seconds", round(time.time() - t0, 3))
-                if not last:
-                    raise optuna.TrialPruned()
-        return value
-
-    @staticmethod
-    def twin(trial, values: dict):
-        """A finished trial with the same values (TPE redraws good combinations): its episodes are not re-run."""
-        for t in trial.study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,
-                                                                 optuna.trial.TrialState.PRUNED)):
-            if t.params == values and "duplicate_of" not in t.user_attrs:
-                return t
-        return None
-
-    @staticmethod
-    def repeat(trial, twin) -> float:
-        """The twin's figures, reported again without spending an episode."""
-        trial.set_user_attr("duplicate_of", twin.number)
-        trial.set_user_attr("episodes", 0)
-        trial.set_user_attr("counts", twin.user_attrs["counts"])
-        for step, value in sorted(twin.intermediate_values.items()):
-            trial.report(value, step)
-        if twin.state.name == "PRUNED":
-            raise optuna.TrialPruned()
-        return twin.value
+            if r == len(spec.rungs) - 1:
+                break
+            survivors, seen = [], {}
+            for i in alive:  # in trial order: each verdict sees the earlier trials of the batch
+                level = levels[i]
+                seen.setdefault(level, self.reached(rung, level))
+                seen[level].append(rungs[i][str(rung)])
+                ranked = sorted(seen[level])
+                if rungs[i][str(rung)] <= ranked[max(1, int(len(ranked) * spec.keep)) - 1]:
+                    survivors.append(i)
+            alive = survivors
+        for i in first.values():
+            results[i] = {"episodes": reached[i], "reached": reached[i], "counts": totals[i], "rungs": rungs[i],
+                          "value": rungs[i][str(reached[i])]}
+        for i, res in enumerate(results):
+            if "twin" in res:
+                src = results[res["twin"]]
+                results[i] = {**src, "episodes": 0, "duplicate_of": None, "twin_index": res["twin"]}
+            results[i]["departures"] = spec.departures(values[i])
+        return results
 
 
-class Recorder:
-    """After each trial: a row of trials.csv, and a progress line with an ETA on stderr."""
-
-    def __init__(self, spec: SearchSpec, path: Path, target: int, t0: float, done_at_start: int):
-        self.spec, self.path, self.target, self.t0, self.done0 = spec, path, target, t0, done_at_start
-
-    def columns(self) -> list[str]:
-        return ["trial", "state", "episodes", "deviance", *self.spec.figures, "seconds", *self.spec.space]
-
-    def header(self) -> None:
-        if not self.path.exists():
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            with open(self.path, "w", newline="") as fh:
-                csv.writer(fh).writerow(self.columns())
-
-    def __call__(self, study, trial) -> None:
-        counts = trial.user_attrs.get("counts", {})
-        value = trial.value if trial.value is not None else (
-            trial.intermediate_values[trial.last_step] if trial.last_step is not None else "")
-        row = [trial.number, trial.state.name, trial.user_attrs.get("episodes", 0), value,
-               *(counts.get(k, "") for k in self.spec.figures), trial.user_attrs.get("seconds", ""),
-               *(trial.params.get(k, "") for k in self.spec.space)]
-        with open(self.path, "a", newline="") as fh:  # one short append per trial: atomic between processes
-            csv.writer(fh).writerow(row)
-        done = len(finished(study))
-        rate = (done - self.done0) / max(1e-9, time.time() - self.t0)
-        eta = (self.target - done) / rate if rate > 0 else float("inf")
-        try:
-            best = f"best #{study.best_trial.number} {study.best_value:.1f}"
-        except ValueError:
-            best = "no complete trial yet"
-        shown = f"{value:.1f}" if isinstance(value, float) else "-"
-        what = (f"repeats trial {trial.user_attrs['duplicate_of']}" if "duplicate_of" in trial.user_attrs
-                else f"{trial.state.name.lower()} at {row[2]} episodes")
-        print(f"trial {trial.number} {what}, deviance {shown}; "
-              f"{done}/{self.target} trials, {best}; ETA {_minutes(eta)}", file=sys.stderr, flush=True)
-
-
-def _minutes(seconds: float) -> str:
-    if seconds == float("inf"):
-        return "?"
-    return f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.0f} s"
-
-
-def _work(source: str, episodes: int | None, url: str, target: int, worker: int, t0: float, done0: int) -> None:
-    """One worker: trials until the study holds ``target`` finished or running ones."""
-    spec = load_search(source, episodes)
-    storage = open_storage(url)
-    study = make_study(spec, storage, worker)
-    recorder = Recorder(spec, csv_path(url, spec), target, t0, done0)
-    objective = Objective(spec)
-    while True:
-        busy = [t for t in study.get_trials(deepcopy=False) if t.state.name in FINISHED + ("RUNNING",)]
-        if len(busy) >= target:
-            return
-        study.optimize(objective, n_trials=1, callbacks=[recorder])
-
-
-def run_search(spec: SearchSpec, url: str, trials: int, jobs: int = 1, episodes: int | None = None) -> dict:
-    """Run trials until the study holds ``trials`` finished ones; ``jobs`` processes share the study."""
+def run_search(spec: SearchSpec, study, pool, trials: int, url: str, progress=None) -> dict:
+    """Batches until the study holds ``trials`` complete trials; returns what this run did."""
     if trials < 0:
         raise UsageError(f"--trials must be at least 0, got {trials}")
-    if jobs < 1:
-        raise UsageError(f"--jobs must be at least 1, got {jobs}")
-    storage = open_storage(url)
-    study = make_study(spec, storage)
-    Recorder(spec, csv_path(url, spec), trials, 0, 0).header()
-    done0 = len(finished(study))
     t0 = time.time()
+    stale = fail_stale(study)
+    requeue_interrupted(study)
+    dists = {k: CategoricalDistribution(v) for k, v in spec.space.items()}
+    csv = st.csv_path(url, spec.name)
+    ran, episodes = 0, 0
+    screening = Screening(spec, pool, study)
     try:
-        waiting = sum(t.state.name == "WAITING" for t in study.get_trials(deepcopy=False))
-        if done0 < trials and jobs > 1 and waiting:
-            # the enqueued trials run here first: on SQLite two processes can both take one waiting trial
-            _work(spec.source, episodes, url, min(trials, done0 + waiting), 0, t0, done0)
-        if len(finished(study)) < trials:
-            if jobs == 1:
-                _work(spec.source, episodes, url, trials, 0, t0, done0)
-            else:
-                _parallel(spec.source, episodes, url, trials, jobs, t0, done0)
-    finally:  # an interrupted run's time counts too
+        while (held := len(complete(study))) < trials:
+            study.sampler = sampler_for(spec, held)
+            waiting = len(study.get_trials(deepcopy=False, states=(TrialState.WAITING,)))
+            for index in range(held + waiting, min(spec.startup_trials, held + spec.batch, trials)):
+                study.enqueue_trial(stratified_point(spec, index), skip_if_exists=False)
+            asked = []
+            told = 0
+            try:
+                for _ in range(min(spec.batch, trials - held)):
+                    asked.append(study.ask(fixed_distributions=dists))
+                results = screening.run([dict(t.params) for t in asked])
+                for t, res in zip(asked, results):  # told back in trial order
+                    if res.get("twin_index") is not None:
+                        res["duplicate_of"] = asked[res.pop("twin_index")].number
+                    value = res.pop("value")
+                    res.pop("twin", None)
+                    study._storage.set_trial_user_attr(t._trial_id, ATTRS, res)
+                    study.tell(t, values=[value, len(res["departures"])])
+                    told += 1
+                    episodes += res["episodes"]
+            except BaseException:
+                for t in asked[told:]:  # the storage stays consistent: no trial left RUNNING
+                    study.tell(t, state=TrialState.FAIL)
+                raise
+            ran += len(asked)
+            st.write_csv(csv, spec, _csv_rows(spec, study))
+            if progress is not None:
+                progress(study, ran, trials, time.time() - t0)
+    finally:
         seconds = time.time() - t0
-        study.set_user_attr("fggrl_wall_seconds", study.user_attrs.get("fggrl_wall_seconds", 0.0) + seconds)
-    return {"ran": len(finished(study)) - done0, "seconds": seconds}
+        study.set_user_attr(WALL, study.user_attrs.get(WALL, 0.0) + seconds)
+    return {"ran": ran, "episodes": episodes, "seconds": seconds, "stale": stale}
 
 
-def _parallel(source, episodes, url, trials, jobs, t0, done0) -> None:
-    ctx = multiprocessing.get_context("spawn")  # never fork a process holding a database connection
-    procs = [ctx.Process(target=_work, args=(source, episodes, url, trials, w, t0, done0))
-             for w in range(jobs)]
-    for p in procs:
-        p.start()
-    try:
-        for p in procs:
-            p.join()
-    except KeyboardInterrupt:
-        for p in procs:
-            p.join()
-        raise
-    failed = [p.exitcode for p in procs if p.exitcode not in (0, None)]
-    if failed:
-        raise UsageError(f"{len(failed)} of {jobs} search processes failed (exit {failed[0]}); "
-                         "the study keeps every finished trial: run the same command to resume")
-
-
-__all__ = ["RungPruner", "csv_path", "default_storage", "make_study", "open_storage", "run_search", "finished"]
+__all__ = ["make_study", "run_search", "complete", "fully_screened", "info", "fail_stale", "sampler_for"]

@@ -34,6 +34,7 @@ from fggrl.batch.overrides import SpecBase, UnknownKey
 from fggrl.batch.sweep import _resolve_experiment
 from fggrl.errors import SpecError
 from fggrl.specs.experiment import check_name
+from fggrl.specs.grades import grade_of
 from fggrl.specs.learning import READING_SHORTHANDS
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -64,6 +65,8 @@ SEARCH_SCHEMA = {
     "sampler": Field({
         "seed": Field(int, required=False, default=0, minimum=0),
         "startup_trials": Field(int, required=False, default=16, minimum=0),
+        "batch": Field(int, required=False, default=8, minimum=1, maximum=64,
+                       why="trials suggested together and screened in parallel"),
     }),
 }
 
@@ -86,6 +89,21 @@ class SearchSpec:
     confirmation_seed: int
     sampler_seed: int
     startup_trials: int
+    batch: int = 8
+    grades: dict = None  # dotted key -> value -> fggrl.specs.grades.Graded
+
+    def departures(self, values: dict) -> list[str]:
+        """The keys at which ``values`` departs from the text (fggrl.specs.grades), in the space's order."""
+        return [k for k in self.space if self.grades[k][values[k]].grade == "departure"]
+
+    def max_departures(self) -> int:
+        """The most departures a point of the space can make: one per key with a departing value."""
+        return sum(any(g.grade == "departure" for g in by.values()) for by in self.grades.values())
+
+    def grading(self) -> str:
+        """A fingerprint of the grades of the space's values: a study is judged by the grading it was made with."""
+        what = {k: {str(v): [g.grade, g.section, g.quote] for v, g in by.items()} for k, by in self.grades.items()}
+        return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
 
     def screening_seeds(self) -> list[int]:
         """The run seed of each rung's new episodes."""
@@ -97,7 +115,8 @@ class SearchSpec:
     def fingerprint(self) -> str:
         """What makes two trials comparable: the space, the objective and the screening episodes."""
         what = {"space": self.space, "figures": self.figures, "rungs": self.rungs, "keep": self.keep,
-                "seeds": self.screening_seeds(), "experiment": self.base.paths["experiment"].name}
+                "seeds": self.screening_seeds(), "experiment": self.base.paths["experiment"].name,
+                "sampler": [self.sampler_seed, self.startup_trials, self.batch]}
         return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
 
     def describe(self) -> dict:
@@ -131,7 +150,7 @@ def load_search(path: str | Path, episodes: int | None = None) -> SearchSpec:
         raise SpecError(path, "experiment", str(exc)) from None
     literal_key = runner.payload_key(runner.payload(literal_setup))
 
-    space, literal = {}, {}
+    space, literal, grades = {}, {}, {}
     if not data["space"]:
         raise SpecError(path, "space", "empty: name at least one dotted key with a list of values")
     split_keys = {f"learning.readings.{s}" for pair in READING_SHORTHANDS.values() for s in pair}
@@ -161,6 +180,11 @@ def load_search(path: str | Path, episodes: int | None = None) -> SearchSpec:
                 raise SpecError(path, f"{where}[{j}]", exc.problem) from None
             if runner.payload_key(runner.payload(s)) == literal_key:
                 literal[key] = v
+            grade = grade_of(key, v)
+            if grade is None:
+                raise SpecError(path, f"{where}[{j}]", f"{v!r} has no grade against the paper's text "
+                                                       "(fggrl/specs/grades.py; `fggrl readings` lists them)")
+            grades.setdefault(key, {})[v] = grade
         space[key] = list(values)
 
     paper = literal_setup.experiment.paper
@@ -188,7 +212,7 @@ def load_search(path: str | Path, episodes: int | None = None) -> SearchSpec:
         literal=literal, figures={k: rates[k] for k in names}, rungs=rungs, keep=sc["keep"],
         screening_seed=sc["seed"], top=cf["top"], replicates=cf["replicates"],
         confirmation_episodes=cf["episodes"], confirmation_seed=cf["seed"],
-        sampler_seed=sm["seed"], startup_trials=sm["startup_trials"])
+        sampler_seed=sm["seed"], startup_trials=sm["startup_trials"], batch=sm["batch"], grades=grades)
     shared = set(spec.screening_seeds()) & set(spec.confirmation_seeds())
     if shared:
         raise SpecError(path, "confirmation.seed", f"run seeds {sorted(shared)} are also screening seeds: "

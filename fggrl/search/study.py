@@ -15,7 +15,11 @@ def success_counts(setup: Setup, episodes: int, seed: int, jobs: int = 1) -> tup
     and, for the epochs judged by their margin (A, C), the successes with the *mean* margin of their
     last steps judged instead (the other reading of the criterion, reported beside the literal one,
     never searched)."""
-    tally = runner.run([setup], episodes, seed, jobs)[0]
+    return counts(runner.run([setup], episodes, seed, jobs)[0])
+
+
+def counts(tally) -> tuple[dict[str, int], dict]:
+    """The counts of ``success_counts`` from a Tally: literal, and with the mean margin for A and C."""
     literal = {k: tally.success[k] for k in tally.names}
     mean = {name: literal[name] + t.tail_above for name, t in tally.epochs.items() if t.kind == "margin-above"}
     return literal, mean
