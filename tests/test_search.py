@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from fggrl.cli import main
 from fggrl.errors import SpecError
 from fggrl.rng import episode_seeds
-from fggrl.search import optimize
+from fggrl.search import optimize, propose
 from fggrl.search.effects import effects
 from fggrl.search.objective import binomial_deviance, summed_deviance
 from fggrl.search.spec import load_search, scaled_rungs
@@ -391,6 +391,18 @@ def test_a_trial_left_running_by_a_kill_is_failed_and_run_again(tmp_path, capsys
 
 def test_first_trials_cover_every_level_of_departures():
     spec = load_search(SECTION6)
-    levels = [len(spec.departures(optimize.stratified_point(spec, i))) for i in range(1, spec.startup_trials)]
+    levels = [len(spec.departures(propose.stratified_point(spec, i))) for i in range(1, spec.startup_trials)]
     assert set(levels) == set(range(spec.max_departures() + 1))
-    assert optimize.stratified_point(spec, 7) == optimize.stratified_point(spec, 7)
+    assert propose.stratified_point(spec, 7) == propose.stratified_point(spec, 7)
+
+
+def test_proposals_are_seeded_and_never_repeat_a_point_while_others_remain():
+    spec = load_search(SECTION6)
+    held = [(dict(spec.literal), 14000.0, True)]
+    a, b = set(), set()
+    pa = [propose.propose(spec, i, held, a) for i in range(60)]
+    pb = [propose.propose(spec, i, held, b) for i in range(60)]
+    assert pa == pb
+    assert len({propose._key(p) for p in pa}) == 60
+    at_one = [p for i, p in enumerate(pa) if i >= spec.startup_trials and i % (spec.max_departures() + 1) == 1]
+    assert at_one and all(sum(v != spec.literal[k] for k, v in p.items()) <= 2 for p in at_one)  # neighbours

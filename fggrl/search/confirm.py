@@ -20,6 +20,7 @@ from fggrl.search.objective import per_1000, summed_deviance
 from fggrl.search.optimize import fully_screened, info
 from fggrl.search.spec import SearchSpec
 from fggrl.search.study import counts
+from fggrl.signals import critical
 
 
 def _key(spec: SearchSpec, name) -> str:
@@ -65,7 +66,8 @@ def _cached(spec, study, pool, named: list[tuple[object, dict]]) -> dict:
     todo = [(name, values) for name, values in named if results[name] is None]
     if todo:
         for (name, _), r in zip(todo, confirm_many(spec, [v for _, v in todo], pool)):
-            study.set_user_attr(_key(spec, name), r)
+            with critical():
+                study.set_user_attr(_key(spec, name), r)
             results[name] = r
     return results
 

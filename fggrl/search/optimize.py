@@ -1,17 +1,14 @@
-"""The study: seeded batches of suggested trials, screened in rungs, told back in trial order.
+"""The study: batches of proposed trials, screened in rungs together, told back in trial order.
 
-The study has two objectives, both minimized (optuna's multi-objective TPE sampler): a trial's
-deviance per 1000 episodes (``fggrl.search.objective``) and its number of departures from the text
-(``fggrl.specs.grades``). So the sampler looks for the front of fit against departures, not only
-for the best fit.
-
-The first ``startup_trials`` trials are random points drawn level by level (``stratified_point``);
-then the sampler takes over. Trials come in batches of ``[sampler] batch``. Batch b is suggested by a sampler seeded with
-(sampler seed, trials complete before it), all its trials before any runs (constant liar: each
-suggestion knows the others are pending); the batch's episodes then run together on the search's
-workers (``fggrl.search.pool``), and the results are told back in trial order. Nothing depends on
-which worker finishes first, so the same spec, seed and ``--trials N`` give the same trials for any
-``--jobs``.
+The study holds two objectives, both minimized: a trial's deviance per 1000 episodes
+(``fggrl.search.objective``) and its number of departures from the text (``fggrl.specs.grades``);
+the search looks for the front of fit against departures, not only for the best fit. The points
+are proposed by ``fggrl.search.propose`` (random points level by level, then neighbours of each
+level's best: a constrained search for each level), enqueued, and run in batches of
+``[sampler] batch``. A batch's points depend only on the trials complete before it and the seed;
+its episodes run together on the search's workers (``fggrl.search.pool``) and the results are told
+back in trial order. Nothing depends on which worker finishes first, so the same spec, seed and
+``--trials N`` give the same trials for any ``--jobs``.
 
 Rungs: rung k adds the episodes up to ``rungs[k]`` with run seed ``screening_seed + k``, so every
 trial meets the same episodes. Between rungs a trial goes on only if its deviance is among the best
@@ -30,7 +27,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import optuna
 from optuna.distributions import CategoricalDistribution
 from optuna.trial import TrialState
@@ -38,41 +34,21 @@ from optuna.trial import TrialState
 from fggrl.errors import UsageError
 from fggrl.search import storage as st
 from fggrl.search.objective import per_1000, summed_deviance
+from fggrl.search.propose import propose
 from fggrl.search.spec import SearchSpec
 from fggrl.search.study import counts
+from fggrl.signals import critical
 
 ATTRS = "fggrl"  # one user attribute per trial (one storage write): episodes, counts, rungs, departures
 WALL = "fggrl_wall_seconds"
-
-
-def sampler_for(spec: SearchSpec, complete: int) -> optuna.samplers.BaseSampler:
-    seed = int(np.random.SeedSequence([spec.sampler_seed, complete]).generate_state(1)[0])
-    return optuna.samplers.TPESampler(seed=seed, n_startup_trials=spec.startup_trials, constant_liar=True)
-
-
-def stratified_point(spec: SearchSpec, index: int) -> dict:
-    """Startup trial ``index``: a random point with ``index mod (most + 1)`` departures (seeded by the
-    sampler seed and the index), so that the first trials cover every level of the front; a uniform
-    draw would almost never make few departures (most keys have more departing values than others)."""
-    rng = np.random.default_rng([spec.sampler_seed, index])
-    departing = [k for k in spec.space if any(g.grade == "departure" for g in spec.grades[k].values())]
-    level = index % (len(departing) + 1)
-    chosen = {departing[j] for j in rng.choice(len(departing), size=level, replace=False)}
-    point = {}
-    for k, values in spec.space.items():
-        if k in departing:
-            pool = [v for v in values if (spec.grades[k][v].grade == "departure") == (k in chosen)]
-        else:
-            pool = values
-        point[k] = pool[int(rng.integers(len(pool)))]
-    return point
 
 
 def make_study(spec: SearchSpec, storage, url: str):
     """The study named after the search, created or loaded, after every check of ``storage.check_study``."""
     st.check_study(storage, spec, url)
     study = optuna.create_study(storage=storage, study_name=spec.name, directions=["minimize", "minimize"],
-                                sampler=sampler_for(spec, 0), load_if_exists=True)
+                                sampler=optuna.samplers.RandomSampler(seed=spec.sampler_seed),  # never asked:
+                                load_if_exists=True)  # every trial is enqueued by fggrl.search.propose
     if st.FINGERPRINT not in study.user_attrs:
         study.set_user_attr(st.GRADING, spec.grading())
         study.set_user_attr("fggrl_search", spec.describe())
@@ -215,37 +191,42 @@ def run_search(spec: SearchSpec, study, pool, trials: int, url: str, progress=No
     screening = Screening(spec, pool, study)
     try:
         while (held := len(complete(study))) < trials:
-            study.sampler = sampler_for(spec, held)
-            waiting = len(study.get_trials(deepcopy=False, states=(TrialState.WAITING,)))
-            for index in range(held + waiting, min(spec.startup_trials, held + spec.batch, trials)):
-                study.enqueue_trial(stratified_point(spec, index), skip_if_exists=False)
+            every = study.get_trials(deepcopy=False)
+            done = [(dict(t.params), t.values[0], info(t).get("reached") == spec.rungs[-1])
+                    for t in every if t.state is TrialState.COMPLETE and "duplicate_of" not in info(t)]
+            taken = {_key(t.params) for t in every if t.params}
+            waiting = sum(t.state is TrialState.WAITING for t in every)
+            for index in range(held + waiting, held + min(spec.batch, trials - held)):
+                with critical():
+                    study.enqueue_trial(propose(spec, index, done, taken), skip_if_exists=False)
             asked = []
-            told = 0
             try:
                 for _ in range(min(spec.batch, trials - held)):
-                    asked.append(study.ask(fixed_distributions=dists))
+                    with critical():  # a stop signal waits until the storage write is done
+                        asked.append(study.ask(fixed_distributions=dists))
                 results = screening.run([dict(t.params) for t in asked])
                 for t, res in zip(asked, results):  # told back in trial order
                     if res.get("twin_index") is not None:
                         res["duplicate_of"] = asked[res.pop("twin_index")].number
                     value = res.pop("value")
                     res.pop("twin", None)
-                    study._storage.set_trial_user_attr(t._trial_id, ATTRS, res)
-                    study.tell(t, values=[value, len(res["departures"])])
-                    told += 1
+                    with critical():
+                        study._storage.set_trial_user_attr(t._trial_id, ATTRS, res)
+                        study.tell(t, values=[value, len(res["departures"])])
                     episodes += res["episodes"]
             except BaseException:
-                for t in asked[told:]:  # the storage stays consistent: no trial left RUNNING
-                    study.tell(t, state=TrialState.FAIL)
+                fail_stale(study)  # the storage stays consistent: no trial left RUNNING (the lock: all are ours)
                 raise
             ran += len(asked)
-            st.write_csv(csv, spec, _csv_rows(spec, study))
+            with critical():
+                st.write_csv(csv, spec, _csv_rows(spec, study))
             if progress is not None:
                 progress(study, ran, trials, time.time() - t0)
     finally:
         seconds = time.time() - t0
-        study.set_user_attr(WALL, study.user_attrs.get(WALL, 0.0) + seconds)
+        with critical():
+            study.set_user_attr(WALL, study.user_attrs.get(WALL, 0.0) + seconds)
     return {"ran": ran, "episodes": episodes, "seconds": seconds, "stale": stale}
 
 
-__all__ = ["make_study", "run_search", "complete", "fully_screened", "info", "fail_stale", "sampler_for"]
+__all__ = ["make_study", "run_search", "complete", "fully_screened", "info", "fail_stale"]
