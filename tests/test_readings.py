@@ -36,3 +36,59 @@ def test_a_five_legged_reading_leaves_the_six_legged_epochs_alone():
                        "learning.readings.memorized_state_weight_five": "incoming"})
     a, b = run_episode(setup_with(), 7), run_episode(full, 7)
     assert [(r.state, r.next) for r in a] != [(r.state, r.next) for r in b]
+
+
+# --- the grades of every reading's values -----------------------------------------------------------
+
+def test_every_value_of_every_reading_is_graded_with_a_quote_and_a_section():
+    from fggrl.specs import grades
+    from fggrl.specs.learning import READING_TYPES
+
+    for name, kind in READING_TYPES.items():
+        values = [False, True] if kind is bool else list(kind)
+        assert set(grades.READING_GRADES[name]) == set(values), name
+    for r in grades.rows():
+        assert r["grade"] in ("literal", "reading", "departure")
+        assert r["quote"] and r["section"]
+        assert r["grade"] == "literal" or r["note"], f"{r['key']} = {r['value']}: a non-literal grade says why"
+
+
+def test_a_reading_added_without_a_grade_fails_at_load_naming_it(monkeypatch):
+    from fggrl.specs import grades
+
+    table = dict(grades.READING_GRADES["draw"])
+    table.pop(next(iter(table)))
+    monkeypatch.setitem(grades.READING_GRADES, "draw", table)
+    with pytest.raises(LookupError, match="reading 'draw' has no grade for"):
+        grades.check_registry()
+    monkeypatch.delitem(grades.READING_GRADES, "draw")
+    with pytest.raises(LookupError, match="reading 'draw' has no grades"):
+        grades.check_registry()
+
+
+def test_a_grade_is_found_for_the_spec_key_and_value_a_search_names():
+    from fggrl.specs.grades import grade_of
+
+    assert grade_of("learning.readings.p_u", "mean").grade == "literal"
+    assert grade_of("learning.readings.p_u", "sum-capped").grade == "departure"
+    assert grade_of("learning.readings.own_transitions_five", False).grade == "departure"
+    assert grade_of("learning.readings.own_transitions_five", "false") is None  # a string is not a bool
+    assert grade_of("learning.selection.memorized_state_probability", 0.5).grade == "literal"
+    assert grade_of("learning.selection.memorized_state_probability", 0.6) is None
+    assert grade_of("learning.utilities.evaporation", 0.9) is None  # not a listed constant
+
+
+def test_fggrl_readings_prints_the_registry(capsys):
+    import json
+
+    from fggrl.cli import main
+    from fggrl.specs.grades import rows
+
+    assert main(["readings", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(rows()))
+    assert main(["readings"]) == 0
+    text = capsys.readouterr().out
+    assert all(f"readings.{name}" in text for name in ("evaporation", "p_u", "draw", "history_at_reset"))
+    graded = [line.split()[2] for line in text.splitlines() if line.startswith("readings.") or
+              line.startswith("selection.")]
+    assert graded == [r["grade"] for r in rows()]

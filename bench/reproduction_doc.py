@@ -1,0 +1,258 @@
+"""The write phase of bench/reproduction.py: docs/reproduction.md and specs/learning-section6.toml from
+the outputs of its run phase (logs/reproduction/) and the grades of fggrl.specs.grades."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "reproduction.md"
+PROFILE = ROOT / "specs" / "learning-section6.toml"
+FIGS = ("A", "C", "E", "all")
+
+
+def short(key: str) -> str:
+    return key.removeprefix("learning.").removeprefix("readings.")
+
+
+def per(c: dict) -> str:
+    return " | ".join(f"{c[k]['per_1000']:.0f} [{c[k]['ci95'][0]:.0f}, {c[k]['ci95'][1]:.0f}]" for k in FIGS)
+
+
+def counts(c: dict) -> str:
+    return " | ".join(str(round(c[k]["per_1000"])) for k in FIGS)
+
+
+def rates(r: dict) -> dict:
+    """A confirmation result (rate, ci95) as front-entry figures."""
+    return {k: {"per_1000": 1000 * r["rate"][k], "ci95": [1000 * x for x in r["ci95"][k]]} for k in FIGS}
+
+
+def grades_table() -> list[str]:
+    from fggrl.specs.grades import rows
+
+    out = ["| key | value | grade | section | rests on | note |", "|---|---|---|---|---|---|"]
+    for r in rows():
+        value = str(r["value"]).lower() if isinstance(r["value"], bool) else r["value"]
+        out.append(f"| {r['key']} | `{value}` | **{r['grade']}** | {r['section']} | \"{r['quote']}\" | "
+                   f"{r['note'].replace('|', '/')} |")
+    return out
+
+
+def front_table(res: dict) -> list[str]:
+    out = ["| departures | trial | A | C | E | all three | deviance / 1000 (se) | screening | departs at |",
+           "|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for e in res["front"]:
+        if e["trial"] is None:
+            out.append(f"| {e['count']} | - | | | | | | | no fully screened trial |")
+            continue
+        mark = " (profile)" if res["profile"] and e["trial"] == res["profile"]["trial"] else ""
+        mark += " (best)" if e["trial"] == res["best"]["trial"] else ""
+        out.append(f"| {e['count']}{mark} | {e['trial']} | {per(e['confirmed'])} | {e['deviance']:.1f} "
+                   f"({e['deviance_se']:.1f}) | {e['screening_deviance']:.1f} | "
+                   f"{', '.join(short(k) for k in e['departures']) or '-'} |")
+    return out
+
+
+def knockout_table(res: dict, knock: dict, entry: dict, title: str) -> list[str]:
+    rows = knock.get(str(entry["trial"]), {})
+    if not rows:
+        return []
+    c = entry["confirmed"]
+    out = [f"{title} (trial {entry['trial']}, {entry['count']} departures), and the same with each departure put "
+           "back to the text's value, one at a time, on the same held-out seeds:", "",
+           "| point | A | C | E | all three | deviance / 1000 (se) | what the departure buys |",
+           "|---|---:|---:|---:|---:|---:|---:|",
+           f"| the entry | {counts(c)} | {entry['deviance']:.1f} "
+           f"({entry['deviance_se']:.1f}) | |"]
+    for key, r in sorted(rows.items(), key=lambda kv: -kv[1]["deviance"]):
+        out.append(f"| ... {short(key)} back to the text | {' | '.join(str(round(r['per_1000'][k])) for k in FIGS)} | "
+                   f"{r['deviance']:.1f} ({r['deviance_se']:.1f}) | {r['deviance'] - entry['deviance']:+.1f} |")
+    return out + [""]
+
+
+def literal_section(res: dict) -> list[str]:
+    lit = res["literal"]
+    lvl0 = res["front"][0]
+    mean = lit["rate_mean_margin"]
+    dev = {k: round(1000 * lit["rate"][k]) for k in FIGS}
+    out = [f"The shipped defaults (`specs/learning.toml`) give **A {dev['A']}, C {dev['C']}, E {dev['E']}, all three "
+           f"{dev['all']}** per 1000 (confirmed, deviance {lit['deviance_per_1000']:.0f} per 1000), against the "
+           "paper's 891, 996, 685, 604. By the registry they make "
+           f"{len(lit['departures'])} departure{'s' if len(lit['departures']) != 1 else ''}"
+           + (f" ({', '.join(short(k) for k in lit['departures'])}: the project reads Eq. (3)'s printed exponent "
+              "as a misprint)" if lit["departures"] else "") + "."]
+    if lvl0["trial"] is not None:
+        c = lvl0["confirmed"]
+        out += ["", f"With no departure at all, the best point the search found (trial {lvl0['trial']}) gives A "
+                f"{c['A']['per_1000']:.0f}, C {c['C']['per_1000']:.0f}, E {c['E']['per_1000']:.0f}, all three "
+                f"{c['all']['per_1000']:.0f} (deviance {lvl0['deviance']:.0f}): the honest readings alone do not "
+                "reproduce section 6; A and C, which are judged by the margin of each of the last ten steps, stay "
+                "far below the paper's."]
+    out += ["", "Judged by the *mean* of the last ten margins instead of each (reported, never searched), the "
+            f"literal reading gives A {1000 * mean['A']:.0f} and C {1000 * mean['C']:.0f} per 1000: most failures of "
+            "A and C under the literal reading are walks whose margin dips under 6 cm at one of the last ten steps."]
+    return out
+
+
+def write_profile(res: dict, run: dict) -> None:
+    from fggrl.search.front import RULE
+    from fggrl.search.profile import profile_text
+
+    e = res["profile"]
+    c = e["confirmed"]
+    header = [
+        "The profile of section 6 with the fewest departures from the paper, chosen from the front of",
+        "`fggrl search specs/searches/section6.toml` by the stated rule (docs/reproduction.md):",
+        f"    {RULE}.",
+        f"It is trial {e['trial']}: {e['count']} departures "
+        f"({', '.join(short(k) for k in e['departures']) or 'none'}),",
+        f"confirmed on {e['episodes']} held-out episodes: A {c['A']['per_1000']:.0f}, C {c['C']['per_1000']:.0f}, "
+        f"E {c['E']['per_1000']:.0f}, all three {c['all']['per_1000']:.0f} per 1000 (paper 891, 996, 685, 604);",
+        f"deviance {e['deviance']:.1f} per 1000 (se {e['deviance_se']:.1f}), the best entry's "
+        f"{res['best']['deviance']:.1f} (se {res['best']['deviance_se']:.1f}).",
+        "",
+        "    fggrl run --learning specs/learning-section6.toml",
+        "    fggrl montecarlo --learning specs/learning-section6.toml",
+        "",
+        "Written by bench/reproduction.py; every value that is not the text's literal one is graded below from",
+        "fggrl/specs/grades.py (`fggrl readings` prints the registry). The literal reading stays the default",
+        "(specs/learning.toml).",
+    ]
+    PROFILE.write_text(profile_text(e["readings"], header))
+
+
+def write_all(out: Path) -> None:
+    from fggrl.search.front import NOISE_SE, RULE
+
+    two = json.loads((out / "jobs2" / "result.json").read_text())
+    one = json.loads((out / "jobs1" / "result.json").read_text())
+    knock = json.loads((out / "knockouts.json").read_text())
+    run = json.loads((out / "run.json").read_text())
+    res = two
+    prof, best, lit = res["profile"], res["best"], res["literal"]
+    conf = res["confirmation"]
+    write_profile(res, run)
+
+    def timing(r, jobs):
+        return (f"| `--jobs {jobs}` | {r['trials']} | {r['complete']} / {r['pruned']} / {r['repeats']} | "
+                f"{r['episodes']['screening']:,} | {r['episodes']['confirmation']:,} | {r['seconds'] / 60:.1f} | "
+                f"{r['wall_seconds'] / 60:.1f} |")
+
+    lines = [
+        "# Reproducing section 6: 1000 episodes of Table 1",
+        "",
+        "<!-- Generated by bench/reproduction.py from the runs it makes (logs/reproduction/); do not edit by hand. -->",
+        "",
+        "Section 6 of the paper runs the 500-step episode of Table 1 (epochs A v=1, B v=4, C v=2, D v=3,",
+        "E: a rear leg fails, v=1) 1000 times and reports successes: **A 891, C 996, E 685, all three 604**.",
+        "This page grades every reading of the paper against its text, shows the front of fit against the",
+        "number of departures from the text that a search finds, and names the commands behind every number.",
+        "All figures are *confirmed*: "
+        f"{conf['replicates']} x {conf['episodes']} episodes on run seeds {', '.join(map(str, conf['seeds']))}, "
+        "which the search never used (its screening seeds are "
+        f"{', '.join(map(str, conf['screening_seeds']))}), with 95% Wilson intervals. The success criteria are "
+        "always the literal ones of section 6.",
+        "",
+        "In short (per 1000 episodes, [95% interval]):",
+        "",
+        "| reading | departures | A | C | E | all three | deviance / 1000 |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+        "| paper (section 6) | | 891 | 996 | 685 | 604 | 0 |",
+        f"| literal reading (`specs/learning.toml`, the default) | {len(lit['departures'])} | {per(rates(lit))} | "
+        f"{lit['deviance_per_1000']:.0f} |",
+        f"| profile (`specs/learning-section6.toml`, trial {prof['trial']}) | {prof['count']} | "
+        f"{per(prof['confirmed'])} | {prof['deviance']:.1f} |",
+    ]
+    if best["trial"] != prof["trial"]:
+        lines.append(f"| best fit on the front (trial {best['trial']}) | {best['count']} | {per(best['confirmed'])} | "
+                     f"{best['deviance']:.1f} |")
+    lines += [
+        "",
+        "## The grades: every value against the text",
+        "",
+        "Each allowed value of each reading, and of each constant a search lists, is graded `literal` (what the",
+        "text says, where it says one thing), `reading` (one of several honest readings of a sentence that",
+        "allows more than one) or `departure` (it contradicts an explicit sentence, equation or number), with",
+        "the sentence it rests on (`fggrl/specs/grades.py`; `fggrl readings` prints the same table, `--json`",
+        "too). A point's departures are its keys whose value is graded `departure`. Where a grade is uncertain",
+        "its note says so.",
+        "",
+        *grades_table(),
+        "",
+        "## The search: the front of fit against departures",
+        "",
+        f"    fggrl search specs/searches/section6.toml --trials {run['trials']} --jobs 2",
+        "",
+        "`specs/searches/section6.toml` names the space: every reading except the success criteria and",
+        "section 8's blended reward, and the two selection probabilities of sections 4.2 and 5; at most "
+        f"{res['max_departures']} departures. A trial's fit is the **summed binomial deviance** of its four counts",
+        "against the paper's rates (`fggrl/search/objective.py`), per 1000 episodes: 0 is the paper itself, a",
+        "reading that succeeded at the paper's rates would give about 4. The study (`fggrl/search/optimize.py`,",
+        "`fggrl/search/propose.py`) is a constrained search for each number of departures:",
+        "",
+        "- the first trial is the literal reading; the next random points are drawn level by level (each with",
+        "  a given number of departures), then each slot of a batch proposes a neighbour (one or two keys",
+        "  changed) of one level's best trials, levels taken in turn; no point is proposed twice;",
+        "- trials run in seeded batches of 8, screened together on the workers and told back in trial order,",
+        "  so the trials, the front and the best are the same for any `--jobs` (the run below checks it);",
+        "- **rungs**: 100 episodes on run seed 0, 200 more on seed 1, 700 more on seed 2; a trial goes on past a",
+        "  rung only among the best third of the trials *with as many departures* there;",
+        "- **confirmation**: the two best fully screened trials of each level, and the literal reading, on the",
+        "  held-out seeds; the front is the best confirmed trial of each level.",
+        "",
+        f"The front ({res['trials']} trials: {res['complete']} ran every rung, {res['pruned']} stopped at a rung, "
+        f"{res['repeats']} repeats):",
+        "",
+        *front_table(res),
+        "",
+        "## The literal reading, and why it falls short",
+        "",
+        *literal_section(res),
+        "",
+        "## The profile: the fewest departures within noise of the best",
+        "",
+        f"The rule (`fggrl/search/front.py`): {RULE}. The noise band is {NOISE_SE:g} standard errors of the",
+        "difference of two confirmed deviances, sqrt(se_best^2 + se_entry^2). "
+        f"The best entry has {best['count']} departures (deviance {best['deviance']:.1f}, se {best['deviance_se']:.1f}); "
+        f"the rule picks trial {prof['trial']} with {prof['count']} (deviance {prof['deviance']:.1f}, se "
+        f"{prof['deviance_se']:.1f}), shipped as `specs/learning-section6.toml`, whose comments grade each value "
+        "that is not literal from the registry.",
+        "",
+        "### What each departure buys",
+        "",
+        *knockout_table(res, knock, prof, "The profile"),
+    ]
+    if best["trial"] != prof["trial"]:
+        lines += knockout_table(res, knock, best, "The best entry")
+    same = "the same" if run["same_for_jobs_1_and_2"] else "**not** the same"
+    lines += [
+        "## Time and episodes",
+        "",
+        f"`bench/reproduction.py` ran the search twice on fresh storages, in the same run: {same} trials "
+        "(trials.csv), front, best and profile for `--jobs 1` and `--jobs 2`.",
+        "",
+        "| run | trials | full / stopped / repeats | screening episodes | confirmation episodes | search min | "
+        "wall min |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+        timing(two, 2), timing(one, 1),
+        "",
+        f"(search: the trials; wall: the whole command, confirmation included.) The machine has "
+        f"{run['machine_at_start']['cpus']} cores and was shared with other jobs: load average "
+        f"{run['machine_at_start']['load'][0]} at the start, {run['machine_at_end']['load'][0]} at the end, so these "
+        "times are upper bounds for a quiet machine.",
+        "",
+        "## Commands",
+        "",
+        "    fggrl readings                                                  # the grades",
+        f"    fggrl search specs/searches/section6.toml --trials {run['trials']} --jobs 2 --json   # the front",
+        "    fggrl montecarlo --learning specs/learning-section6.toml        # the profile",
+        "    nice -n 10 .venv/bin/python bench/reproduction.py               # this page, regenerated",
+        "",
+        "Episode *i* of a run with seed *S* always uses `numpy.random.SeedSequence(S).spawn(N)[i]`, whatever",
+        "the number of processes, so each figure above can be regenerated exactly.",
+        "",
+    ]
+    DOC.write_text("\n".join(lines))
+    print(f"wrote {DOC.relative_to(ROOT)} and {PROFILE.relative_to(ROOT)}")
