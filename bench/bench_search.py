@@ -1,5 +1,8 @@
 """Speed of `fggrl search`: the cost of the study around the episodes, and the figures of a full search.
 
+The whole front search with its confirmation, timed for --jobs 1 and --jobs 2 in the same run, is
+bench/reproduction.py (it also regenerates docs/reproduction.md).
+
     .venv/bin/python bench/bench_search.py [--storage sqlite:///logs/searches/section6/study.db]
 
 1. baseline: episodes per second of the search's one call into the batch engine
@@ -24,6 +27,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fggrl.search import optimize  # noqa: E402
+from fggrl.search import storage as st  # noqa: E402
+from fggrl.search.pool import EpisodePool  # noqa: E402
 from fggrl.search.spec import load_search  # noqa: E402
 from fggrl.search.study import success_counts  # noqa: E402
 from fggrl.specs.paths import SPECS_DIR  # noqa: E402
@@ -47,10 +52,10 @@ def small_search(trials: int = 12, episodes: int = 60) -> tuple[float, int, floa
     with tempfile.TemporaryDirectory() as tmp:
         url = f"sqlite:///{Path(tmp) / 'study.db'}"
         t0 = time.perf_counter()
-        optimize.run_search(spec, url, trials, jobs=1, episodes=episodes)
+        study = optimize.make_study(spec, st.open_storage(url), url)
+        ran = optimize.run_search(spec, study, EpisodePool(1), trials, url)
         seconds = time.perf_counter() - t0
-        study = optimize.make_study(spec, optimize.open_storage(url))
-        spent = sum(t.user_attrs.get("episodes", 0) for t in study.get_trials(deepcopy=False))
+        spent = ran["episodes"]
     return seconds, spent, spent / seconds
 
 
@@ -60,25 +65,23 @@ def full_search(url: str, spec) -> None:
     study = optuna.load_study(study_name=spec.name, storage=url)
     trials = study.get_trials(deepcopy=False)
     states = [t.state.name for t in trials]
-    repeats = sum("duplicate_of" in t.user_attrs for t in trials)
-    screening = sum(t.user_attrs.get("episodes", 0) for t in trials)
+    attrs = [optimize.info(t) for t in trials]
+    repeats = sum("duplicate_of" in a for a in attrs)
+    full = sum(a.get("reached") == spec.rungs[-1] and "duplicate_of" not in a for a in attrs)
+    screening = sum(a.get("episodes", 0) for a in attrs)
     confirmation = sum(v["episodes"] for k, v in study.user_attrs.items() if k.startswith("fggrl_confirmation:"))
     wall = study.user_attrs.get("fggrl_wall_seconds", 0.0)
     starts = [t.datetime_start for t in trials if t.datetime_start]
     ends = [t.datetime_complete for t in trials if t.datetime_complete]
     span = (max(ends) - min(starts)).total_seconds() if starts and ends else 0.0
-    inside = sum(t.user_attrs.get("seconds", 0.0) for t in trials)
-    busy = sum((t.datetime_complete - t.datetime_start).total_seconds() for t in trials if t.datetime_complete)
     print(f"full search {spec.name} ({url}):")
-    print(f"  trials            {states.count('COMPLETE') + states.count('PRUNED')} "
-          f"({states.count('COMPLETE')} complete, {states.count('PRUNED')} pruned, {repeats} repeats of an "
-          f"earlier trial, {states.count('FAIL')} failed)")
+    print(f"  trials            {states.count('COMPLETE')} ({full} ran every rung, "
+          f"{states.count('COMPLETE') - full - repeats} stopped at a rung, {repeats} repeats of an "
+          f"earlier trial; {states.count('FAIL')} failed and run again)")
     print(f"  episodes          {screening} screening + {confirmation} confirmation = {screening + confirmation}")
     recorded = f"{wall / 60:.1f} min" if wall else "not recorded (a run was killed)"
     print(f"  wall time         {recorded} (every `fggrl search` run on the study, not counting the "
           f"confirmation); trials from first start to last end {span / 60:.1f} min")
-    print(f"  in the episodes   {inside / 60:.1f} of the trials' {busy / 60:.1f} min "
-          f"({inside / max(busy, 1e-9):.0%}; the rest is optuna, the sampler and the storage)")
 
 
 def main() -> None:

@@ -10,7 +10,7 @@ The run phase (its outputs in logs/reproduction/):
    and whether the two gave the same trials, front and best (they must);
 3. for the profile's entry and the best entry of the front: the entry with each of its departures put
    back to the literal value, one at a time, confirmed on the same held-out seeds (what each departure
-   buys).
+   buys); and the profile shipped before this page (revision PREVIOUS), confirmed the same way.
 
 The write phase renders docs/reproduction.md (the grades table from ``fggrl.specs.grades``, the front,
 the literal reading, the knock-outs, the time and episodes) and writes the profile chosen by the rule
@@ -84,6 +84,38 @@ def knockouts(result: dict) -> dict:
     return out
 
 
+PREVIOUS = "5038695"  # the revision whose specs/learning-section6.toml this page's profile replaces
+
+
+def point_of(spec, profile: Path) -> dict:
+    """The point of the space that a learning profile holds."""
+    from fggrl.batch.overrides import SpecBase
+
+    base = SpecBase(spec.base.paths["experiment"], learning=profile)
+    held = base.setup({}).learning
+    return {key: next(v for v in values if base.setup({key: v}).learning == held) for key, values in spec.space.items()}
+
+
+def reference() -> dict:
+    """The profile shipped before this page (revision PREVIOUS), confirmed on the same held-out seeds."""
+    from fggrl.search.confirm import confirm_many
+    from fggrl.search.pool import EpisodePool
+    from fggrl.search.spec import load_search
+
+    spec = load_search(ROOT / SEARCH)
+    old = OUT / "previous-profile.toml"
+    old.write_text(subprocess.run(["git", "show", f"{PREVIOUS}:specs/learning-section6.toml"], cwd=ROOT, text=True,
+                                  stdout=subprocess.PIPE, check=True).stdout)
+    values = point_of(spec, old)
+    with EpisodePool(2, spec.base.setup(spec.literal)) as pool:
+        r = confirm_many(spec, [values], pool)[0]
+    out = {"revision": PREVIOUS, "values": values, "departures": spec.departures(values),
+           "per_1000": {k: round(1000 * v, 1) for k, v in r["rate"].items()},
+           "deviance": round(r["deviance_per_1000"], 1), "deviance_se": round(r["deviance_se"], 1)}
+    (OUT / "reference.json").write_text(json.dumps(out, indent=1))
+    return out
+
+
 def machine() -> dict:
     return {"cpus": os.cpu_count(), "load": [round(x, 1) for x in os.getloadavg()], "python": platform.python_version()}
 
@@ -92,8 +124,11 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=TRIALS)
     ap.add_argument("--write-only", action="store_true", help="write the doc and the profile from logs/reproduction/")
+    ap.add_argument("--reference-only", action="store_true", help="confirm only the previous profile, then write")
     args = ap.parse_args()
-    if not args.write_only:
+    if args.reference_only:
+        reference()
+    elif not args.write_only:
         OUT.mkdir(parents=True, exist_ok=True)
         start = machine()
         two = run_search(2, args.trials)
@@ -103,7 +138,8 @@ def main() -> None:
         print(f"same front, best and profile for --jobs 1 and 2: {same}", flush=True)
         t0 = time.time()
         knockouts(two)
-        print(f"knock-outs confirmed in {time.time() - t0:.0f} s", flush=True)
+        reference()
+        print(f"knock-outs and the previous profile confirmed in {time.time() - t0:.0f} s", flush=True)
         (OUT / "run.json").write_text(json.dumps({"machine_at_start": start, "machine_at_end": machine(),
                                                   "same_for_jobs_1_and_2": same, "trials": args.trials}, indent=1))
     sys.path.insert(0, str(Path(__file__).parent))

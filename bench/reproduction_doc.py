@@ -226,6 +226,29 @@ def write_all(out: Path) -> None:
     ]
     if best["trial"] != prof["trial"]:
         lines += knockout_table(res, knock, best, "The best entry")
+    ref_path = out / "reference.json"
+    if ref_path.exists():
+        ref = json.loads(ref_path.read_text())
+        level = res["front"][len(ref["departures"])]
+        f = ref["per_1000"]
+        lines += [
+            "### The profile shipped before, and what the search has not reached",
+            "",
+            f"The profile shipped before this page (revision {ref['revision']}, found by a single-objective search "
+            "that did not count departures) confirms on the same seeds at A "
+            f"{f['A']:.0f}, C {f['C']:.0f}, E {f['E']:.0f}, all three {f['all']:.0f}, deviance {ref['deviance']:.1f} "
+            f"(se {ref['deviance_se']:.1f}), with **{len(ref['departures'])} departures** by the registry "
+            f"({', '.join(short(k) for k in ref['departures'])}).",
+            (f"The front's entry with as many departures has deviance {level['deviance']:.1f}"
+             if level["trial"] is not None else "The front holds no entry with as many departures")
+            + f", and its best entry {best['deviance']:.1f}: "
+            + ("so this search, at "
+               f"{run['trials']} trials, has not converged at the levels of many departures, and a better fit "
+               "than the profile's exists with more departures; the rule trades it for fewer departures only "
+               "within noise of the front it found." if ref["deviance"] < best["deviance"] - 2 * ref["deviance_se"]
+               else "the front found matches it or does better."),
+            "",
+        ]
     same = "the same" if run["same_for_jobs_1_and_2"] else "**not** the same"
     lines += [
         "## Time and episodes",
