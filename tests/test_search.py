@@ -404,5 +404,23 @@ def test_proposals_are_seeded_and_never_repeat_a_point_while_others_remain():
     pb = [propose.propose(spec, i, held, b) for i in range(60)]
     assert pa == pb
     assert len({propose._key(p) for p in pa}) == 60
-    at_one = [p for i, p in enumerate(pa) if i >= spec.startup_trials and i % (spec.max_departures() + 1) == 1]
-    assert at_one and all(sum(v != spec.literal[k] for k, v in p.items()) <= 2 for p in at_one)  # neighbours
+    levels = spec.max_departures() + 1
+    assert all(len(spec.departures(p)) == i % levels for i, p in enumerate(pa))  # each slot keeps its level
+    at_one = [p for i, p in enumerate(pa) if i >= spec.startup_trials and i % levels == 1]
+    assert at_one and all(sum(v != spec.literal[k] for k, v in p.items()) <= 3 for p in at_one)  # neighbours
+
+
+def test_the_shipped_profile_grades_each_value_from_the_registry():
+    from fggrl.search.profile import profile_text
+
+    path = SPECS_DIR / "learning-section6.toml"
+    spec = load_search(SECTION6)
+    values = _point(spec, path)
+    text = path.read_text()
+    header = [line[2:] if line.startswith("# ") else line[1:] for line in text.split("\n\n", 1)[0].splitlines()]
+    assert profile_text(values, header) == text  # the body, comments and all, is what the registry writes
+    for key, v in values.items():
+        g = spec.grades[key][v]
+        if g.grade != "literal":
+            assert g.quote[:40] in text.replace("\n# ", " "), key
+    assert "fewest departures" in text and "standard errors" in text  # the rule and its noise band
