@@ -10,6 +10,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "reproduction.md"
 PROFILE = ROOT / "specs" / "learning-section6.toml"
 FIGS = ("A", "C", "E", "all")
+NOISE = " (within noise)"
 
 
 def short(key: str) -> str:
@@ -66,10 +67,19 @@ def knockout_table(res: dict, knock: dict, entry: dict, title: str) -> list[str]
            "|---|---:|---:|---:|---:|---:|---:|",
            f"| the entry | {counts(c)} | {entry['deviance']:.1f} "
            f"({entry['deviance_se']:.1f}) | |"]
+    idle = []
     for key, r in sorted(rows.items(), key=lambda kv: -kv[1]["deviance"]):
+        band = 2 * (r["deviance_se"] ** 2 + entry["deviance_se"] ** 2) ** 0.5
+        buys = r["deviance"] - entry["deviance"]
+        if buys <= band:
+            idle.append(short(key))
         out.append(f"| ... {short(key)} back to the text | {' | '.join(str(round(r['per_1000'][k])) for k in FIGS)} | "
-                   f"{r['deviance']:.1f} ({r['deviance_se']:.1f}) | {r['deviance'] - entry['deviance']:+.1f} |")
-    return out + [""]
+                   f"{r['deviance']:.1f} ({r['deviance_se']:.1f}) | {buys:+.1f}{NOISE if buys <= band else ''} |")
+    out.append("")
+    if idle:
+        out += [f"Within noise (at most 2 standard errors of the difference): {', '.join(idle)}; by the same rule "
+                "as the profile's, the fit does not need these departures one at a time.", ""]
+    return out
 
 
 def literal_section(res: dict) -> list[str]:
@@ -193,8 +203,10 @@ def write_all(out: Path) -> None:
         "`fggrl/search/propose.py`) is a constrained search for each number of departures:",
         "",
         "- the first trial is the literal reading; the next random points are drawn level by level (each with",
-        "  a given number of departures), then each slot of a batch proposes a neighbour (one or two keys",
-        "  changed) of one level's best trials, levels taken in turn; no point is proposed twice;",
+        "  a given number of departures); then each slot of a batch takes one level in turn and proposes a",
+        "  point with exactly that many departures, a neighbour of the best trials of that level or of the",
+        "  levels beside it (one departure more, one fewer, or one exchanged, and half the time a reading",
+        "  changed); no point is proposed twice;",
         "- trials run in seeded batches of 8, screened together on the workers and told back in trial order,",
         "  so the trials, the front and the best are the same for any `--jobs` (the run below checks it);",
         "- **rungs**: 100 episodes on run seed 0, 200 more on seed 1, 700 more on seed 2; a trial goes on past a",
@@ -215,7 +227,8 @@ def write_all(out: Path) -> None:
         "",
         f"The rule (`fggrl/search/front.py`): {RULE}. The noise band is {NOISE_SE:g} standard errors of the",
         "difference of two confirmed deviances, sqrt(se_best^2 + se_entry^2). "
-        f"The best entry has {best['count']} departures (deviance {best['deviance']:.1f}, se {best['deviance_se']:.1f}); "
+        f"The best entry has {best['count']} departures (deviance {best['deviance']:.1f}, "
+        f"se {best['deviance_se']:.1f}); "
         f"the rule picks trial {prof['trial']} with {prof['count']} (deviance {prof['deviance']:.1f}, se "
         f"{prof['deviance_se']:.1f}), shipped as `specs/learning-section6.toml`, whose comments grade each value "
         "that is not literal from the registry.",
@@ -242,11 +255,10 @@ def write_all(out: Path) -> None:
             (f"The front's entry with as many departures has deviance {level['deviance']:.1f}"
              if level["trial"] is not None else "The front holds no entry with as many departures")
             + f", and its best entry {best['deviance']:.1f}: "
-            + ("so this search, at "
-               f"{run['trials']} trials, has not converged at the levels of many departures, and a better fit "
-               "than the profile's exists with more departures; the rule trades it for fewer departures only "
-               "within noise of the front it found." if ref["deviance"] < best["deviance"] - 2 * ref["deviance_se"]
-               else "the front found matches it or does better."),
+            + (f"so this search, at {run['trials']} trials, has not found the best fits with many departures. "
+               "The front is the front of what the study holds, and the profile is chosen from it; the previous "
+               "profile fits better, with more departures."
+               if ref["deviance"] < best["deviance"] - 2 * ref["deviance_se"] else "the front found matches it or does better, with at most as many departures."),
             "",
         ]
     same = "the same" if run["same_for_jobs_1_and_2"] else "**not** the same"
@@ -261,7 +273,8 @@ def write_all(out: Path) -> None:
         "|---|---:|---:|---:|---:|---:|---:|",
         timing(two, 2), timing(one, 1),
         "",
-        f"(search: the trials; wall: the whole command, confirmation included.) The machine has "
+        "(search: the trials; wall: the whole command, confirmation included. An earlier version of this page "
+        "said the whole search took under 2 minutes; no run supports that for this search.) The machine has "
         f"{run['machine_at_start']['cpus']} cores and was shared with other jobs: load average "
         f"{run['machine_at_start']['load'][0]} at the start, {run['machine_at_end']['load'][0]} at the end, so these "
         "times are upper bounds for a quiet machine.",

@@ -1,6 +1,7 @@
 """Which parts of the reading matter: an ANOVA-style share of the variance of the trials' deviance.
 
-Every trial, stopped at a rung or not, has its deviance per 1000 episodes at the first rung (the same episodes for all), so
+Every trial, stopped at a rung or not, has its deviance per 1000 episodes at the first rung (the
+same episodes for all), so
 that is the response. For a key, its main effect is eta^2 = SS_between / SS_total over the groups of
 its values; a pair's interaction is what the cells of the pair explain beyond the two main effects,
 eta^2(a x b) - eta^2(a) - eta^2(b). The sampler does not draw values uniformly (TPE draws the

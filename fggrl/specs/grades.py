@@ -57,7 +57,8 @@ WEIGHT_5 = ("the selection will be performed randomly according to a distributio
             "the transition utilities of the memorized next state candidates.")
 OWN_5 = ("If there is any memorized state possible to make a transition, it will be realized. Such candidates "
          "might or might not have been memorized as a possible transition from P(n).")
-START = "Current state at iteration n: P(n). This is equalized to the initialization state at the beginning of learning."
+START = ("Current state at iteration n: P(n). This is equalized to the initialization state at the beginning of "
+         "learning.")
 FALL = "Step 3: Transition is unstable. The robot falls down. Make the robot stand at the state P(n)."
 EQ5 = "r_sw = -1.5, if P(n+1) is statistically unstable."
 RESET = ("Step 6: ... Assign P(n+1) to the initialization state, update the lookup table according to the "
