@@ -10,9 +10,9 @@ bench/reproduction.py (it also regenerates docs/reproduction.md).
 2. a small search (12 trials of specs/searches/section6.toml, rungs scaled to 60 episodes, one process)
    on a fresh SQLite file: episodes per second inside the search, as a ratio to the baseline of (1)
    measured in the same run (what optuna, the storage and the CSV cost);
-3. with --storage, the figures of a finished search: trials (complete, pruned, repeated), episodes
-   spent on screening and on confirmation, its wall time, and the share of the trials' time spent
-   in their episodes.
+3. with --storage, the figures of a finished search: trials (complete, stopped at a rung, repeated),
+   episodes spent on screening and on confirmation, its wall time, and its screening rate as a ratio
+   to the baseline of (1).
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ def small_search(trials: int = 12, episodes: int = 60) -> tuple[float, int, floa
     return seconds, spent, spent / seconds
 
 
-def full_search(url: str, spec) -> None:
+def full_search(url: str, spec, base: float) -> None:
     import optuna
 
     study = optuna.load_study(study_name=spec.name, storage=url)
@@ -80,6 +80,9 @@ def full_search(url: str, spec) -> None:
           f"earlier trial; {states.count('FAIL')} failed and run again)")
     print(f"  episodes          {screening} screening + {confirmation} confirmation = {screening + confirmation}")
     recorded = f"{wall / 60:.1f} min" if wall else "not recorded (a run was killed)"
+    if wall:
+        print(f"  screening rate    {screening / wall:.0f} episodes/s over the trials' wall time, "
+              f"{screening / wall / base:.2f} x the 1-process baseline measured in this run")
     print(f"  wall time         {recorded} (every `fggrl search` run on the study, not counting the "
           f"confirmation); trials from first start to last end {span / 60:.1f} min")
 
@@ -95,7 +98,7 @@ def main() -> None:
     print(f"12-trial search, rungs to 60 episodes, 1 process: {spent} episodes in {seconds:.1f} s = "
           f"{rate:.0f} episodes/s, {rate / base:.2f} x the baseline")
     if args.storage:
-        full_search(args.storage, spec)
+        full_search(args.storage, spec, base)
 
 
 if __name__ == "__main__":

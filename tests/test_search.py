@@ -405,9 +405,9 @@ def test_proposals_are_seeded_and_never_repeat_a_point_while_others_remain():
     assert pa == pb
     assert len({propose._key(p) for p in pa}) == 60
     levels = spec.max_departures() + 1
-    assert all(len(spec.departures(p)) == i % levels for i, p in enumerate(pa))  # each slot keeps its level
+    assert all(len(spec.departures(p)) == i % levels for i, p in enumerate(pa[:spec.startup_trials]))
     at_one = [p for i, p in enumerate(pa) if i >= spec.startup_trials and i % levels == 1]
-    assert at_one and all(sum(v != spec.literal[k] for k, v in p.items()) <= 3 for p in at_one)  # neighbours
+    assert at_one and all(sum(v != spec.literal[k] for k, v in p.items()) <= 2 for p in at_one)  # neighbours
 
 
 def test_the_shipped_profile_grades_each_value_from_the_registry():
