@@ -4,6 +4,7 @@ the outputs of its run phase (logs/reproduction/) and the grades of fggrl.specs.
 from __future__ import annotations
 
 import json
+import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -115,9 +116,9 @@ def write_profile(res: dict, run: dict) -> None:
     header = [
         "The profile of section 6 with the fewest departures from the paper, chosen from the front of",
         "`fggrl search specs/searches/section6.toml` by the stated rule (docs/reproduction.md):",
-        f"    {RULE}.",
-        f"It is trial {e['trial']}: {e['count']} departures "
-        f"({', '.join(short(k) for k in e['departures']) or 'none'}),",
+        *textwrap.wrap(f"{RULE}.", 96, initial_indent="    ", subsequent_indent="    "),
+        *textwrap.wrap(f"It is trial {e['trial']}: {e['count']} departures "
+                       f"({', '.join(short(k) for k in e['departures']) or 'none'}),", 100),
         f"confirmed on {e['episodes']} held-out episodes: A {c['A']['per_1000']:.0f}, C {c['C']['per_1000']:.0f}, "
         f"E {c['E']['per_1000']:.0f}, all three {c['all']['per_1000']:.0f} per 1000 (paper 891, 996, 685, 604);",
         f"deviance {e['deviance']:.1f} per 1000 (se {e['deviance_se']:.1f}), the best entry's "
