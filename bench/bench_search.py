@@ -11,8 +11,7 @@ bench/reproduction.py (it also regenerates docs/reproduction.md).
    on a fresh SQLite file: episodes per second inside the search, as a ratio to the baseline of (1)
    measured in the same run (what optuna, the storage and the CSV cost);
 3. with --storage, the figures of a finished search: trials (complete, stopped at a rung, repeated),
-   episodes spent on screening and on confirmation, its wall time, and its screening rate as a ratio
-   to the baseline of (1).
+   episodes spent on screening and on confirmation, its wall time and its screening rate.
 """
 
 from __future__ import annotations
@@ -81,8 +80,8 @@ def full_search(url: str, spec, base: float) -> None:
     print(f"  episodes          {screening} screening + {confirmation} confirmation = {screening + confirmation}")
     recorded = f"{wall / 60:.1f} min" if wall else "not recorded (a run was killed)"
     if wall:
-        print(f"  screening rate    {screening / wall:.0f} episodes/s over the trials' wall time, "
-              f"{screening / wall / base:.2f} x the 1-process baseline measured in this run")
+        print(f"  screening rate    {screening / wall:.0f} episodes/s over the trials' wall time (measured when the "
+              "search ran: compare with a baseline of that time, not this run's)")
     print(f"  wall time         {recorded} (every `fggrl search` run on the study, not counting the "
           f"confirmation); trials from first start to last end {span / 60:.1f} min")
 

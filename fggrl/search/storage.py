@@ -91,10 +91,28 @@ def open_storage(url: str):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
+            storage = optuna.storages.RDBStorage(url, engine_kwargs=kwargs)
     except Exception as exc:  # noqa: BLE001 - sqlalchemy and optuna raise many kinds; all are the user's to fix
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise UsageError(f"cannot open the storage {url}: {reason}") from None
+    if url.startswith("sqlite"):
+        _fast_commits(storage.engine)
+    return storage
+
+
+def _fast_commits(engine) -> None:
+    """SQLite in write-ahead-log mode, synchronised at checkpoints only: a commit no longer waits for the
+    disk (each trial commits about 25 times), and the file stays consistent if the process is killed."""
+    from sqlalchemy import event
+
+    def pragmas(connection, _record):
+        cur = connection.cursor()
+        cur.execute("PRAGMA journal_mode=WAL")
+        cur.execute("PRAGMA synchronous=NORMAL")
+        cur.close()
+
+    event.listen(engine, "connect", pragmas)
+    engine.dispose()  # the connections made before the listener go: every new one has the pragmas
 
 
 class Lock:
