@@ -83,7 +83,7 @@ def knockout_table(res: dict, knock: dict, entry: dict, title: str) -> list[str]
     return out
 
 
-def literal_section(res: dict) -> list[str]:
+def literal_section(res: dict, knock: dict) -> list[str]:
     lit = res["literal"]
     lvl0 = res["front"][0]
     mean = lit["rate_mean_margin"]
@@ -101,6 +101,13 @@ def literal_section(res: dict) -> list[str]:
                 f"{c['all']['per_1000']:.0f} (deviance {lvl0['deviance']:.0f}): the honest readings alone do not "
                 "reproduce section 6; A and C, which are judged by the margin of each of the last ten steps, stay "
                 "far below the paper's."]
+    rows = knock.get(str(res["profile"]["trial"]), {}) if res["profile"] else {}
+    if rows:
+        top = sorted(rows.items(), key=lambda kv: -kv[1]["deviance"])[:2]
+        out += ["", "What the text's own values cost, measured on the profile below: put back one at a time, "
+                + " and ".join(f"{short(k)} raises the deviance from {res['profile']['deviance']:.0f} to "
+                               f"{r['deviance']:.0f}" for k, r in top)
+                + " (the knock-outs further down)."]
     out += ["", "Judged by the *mean* of the last ten margins instead of each (reported, never searched), the "
             f"literal reading gives A {1000 * mean['A']:.0f} and C {1000 * mean['C']:.0f} per 1000: most failures of "
             "A and C under the literal reading are walks whose margin dips under 6 cm at one of the last ten steps."]
@@ -226,7 +233,7 @@ def write_all(out: Path) -> None:
         "",
         "## The literal reading, and why it falls short",
         "",
-        *literal_section(res),
+        *literal_section(res, knock),
         "",
         "## The profile: the fewest departures within noise of the best",
         "",
