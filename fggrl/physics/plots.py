@@ -36,13 +36,12 @@ def fall_rate_plot(curves: dict, path: Path | str, title: str = "") -> Path:
     ax.set_ylim(-2, 102)
     ax.set_xlabel("model stability margin (cm, section 2)")
     ax.set_ylabel("fell in physics (%), 95 % Wilson band")
-    ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=100)
-    return path
+    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    from fggrl.figures import save_png
+
+    return save_png(fig, path, title, dpi=100)  # title, the command that made it, written whole or not at all
 
 
 __all__ = ["fall_rate_plot"]
