@@ -79,7 +79,7 @@ def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_p
     falls = list(log.of(T.FALL))
     assert poses and {p["phase"] for p in poses} <= {"touchdown", "lift", "retract"}
     assert sum(p["fell"] for p in poses) == len(falls) > 0  # every physics fall is a logged fall, and back
-    assert all((p["fell_by"] is not None) == p["fell"] for p in poses)
+    assert all(("fell_by" in p) == p["fell"] for p in poses)  # logged only where a criterion decided a fall
     assert all(p["body_down"] == bool(p["switches"]) for p in poses)
     settled = [p for p in poses if p["phase"] == "retract" and not p["fell"]]
     assert settled and all(6 not in p["feet_down"] for p in settled)  # the deficient leg never supports

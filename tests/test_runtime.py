@@ -130,7 +130,7 @@ def test_events_follow_the_topic_schemas(runs):
         seen = {t for t, _, _ in messages}
         assert {T.STEP, T.LEG, T.SUPERVISOR, T.CANDIDATE, T.UTILITY, T.REWARD, T.FALL, T.SPEED, T.PHASE} <= seen
         for topic, _, m in messages:
-            assert problems(T.SCHEMAS[topic], m) == [], (topic, m)
+            assert problems(T.SCHEMAS[topic], T.as_logged(topic, m)) == [], (topic, m)  # as the writer logs it
         steps = [m for t, _, m in messages if t == T.STEP]
         assert steps == [r.message() for r in records]
         times = [t for _, t, _ in messages]

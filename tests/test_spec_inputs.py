@@ -228,10 +228,12 @@ def test_sweep_out_folder_is_checked_before_the_run(capsys):
 
 
 def test_any_os_error_is_one_line(tmp_path, capsys):
-    out = tmp_path / "no-such-folder" / "run.mcap"
+    (tmp_path / "a-file").write_text("a file where the log's folder would be")
+    out = tmp_path / "a-file" / "run.mcap"  # a missing folder is made; one under a file cannot be
     code = main(["run", "--steps", "1", "--no-plot", "--out", str(out)])
     err = capsys.readouterr().err
-    assert code != 0 and err.count("\n") == 1 and "Traceback" not in err and "no-such-folder" in err
+    assert code != 0 and err.count("\n") == 1 and "Traceback" not in err and "a-file" in err
+    assert not out.exists()
 
 
 def test_fsg_at_the_floor_ends_in_bounded_time(tables):
