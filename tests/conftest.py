@@ -19,6 +19,22 @@ def robot():
     return load_robot()
 
 
+@pytest.fixture(scope="module")
+def specs():
+    """The shipped hardware spec and its [physics] table (the physics tests; they skip without mujoco)."""
+    from fggrl.physics.spec import load_physics
+
+    return load_physics()
+
+
+@pytest.fixture(scope="module")
+def physics(robot, specs):
+    """The MuJoCo robot built from ``specs``."""
+    from fggrl.physics.robot import PhysicsRobot
+
+    return PhysicsRobot(robot, *specs)
+
+
 @pytest.fixture(scope="session")
 def tables(robot):
     return build_tables(robot)

@@ -17,17 +17,6 @@ from fggrl.model.geometry import margin_table
 from fggrl.model.state import decode
 from fggrl.physics.mjcf import joint_name
 from fggrl.physics.robot import PhysicsDiverged, PhysicsRobot
-from fggrl.physics.spec import load_physics
-
-
-@pytest.fixture(scope="module")
-def specs():
-    return load_physics()
-
-
-@pytest.fixture(scope="module")
-def physics(robot, specs):
-    return PhysicsRobot(robot, *specs)
 
 
 @pytest.fixture(scope="module")

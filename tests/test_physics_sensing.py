@@ -14,18 +14,7 @@ from fggrl.model.geometry import margin_table
 from fggrl.model.state import decode
 from fggrl.physics.mjcf import joint_name, mjcf, switch_name
 from fggrl.physics.robot import FallCriterion, PhysicsRobot, fall_criterion
-from fggrl.physics.spec import load_physics
 from fggrl.physics.variation import NOMINAL, draw
-
-
-@pytest.fixture(scope="module")
-def specs():
-    return load_physics()
-
-
-@pytest.fixture(scope="module")
-def physics(robot, specs):
-    return PhysicsRobot(robot, *specs)
 
 
 def test_the_switches_are_touch_sensors_beneath_the_body_one_per_input(physics, specs):
