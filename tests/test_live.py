@@ -338,3 +338,14 @@ def test_robot_study_live_says_where_to_connect(capsys):
     out, err = capsys.readouterr()
     assert json.loads(out)["episodes"] == 1
     assert len(err.strip().splitlines()) == 1 and err.startswith("live view: ws://127.0.0.1:")
+
+
+def test_the_live_stream_leaves_an_absent_value_out_as_the_log_does():
+    """A message with an optional value missing (the first speed command has no previous speed) goes out
+    live as the log holds it: the field left out, never null, which Foxglove's schema parser refuses."""
+    first = {"episode": 0, "step": 1, "v_commanded": 1, "v_previous": None, "reason": "epoch A"}
+    sent = json.loads(LiveView._bytes(T.SPEED, first))
+    assert "v_previous" not in sent and sent == {k: v for k, v in first.items() if v is not None}
+    jsonschema.validate(sent, T.SCHEMAS[T.SPEED])
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(first, T.SCHEMAS[T.SPEED])  # the null the old stream sent

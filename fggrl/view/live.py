@@ -129,10 +129,15 @@ class LiveView:
     def publish(self, topic: str, message: dict, ns: int) -> None:
         channel = self._channel(topic)
         if topic in LATCHED:
-            self._latched[topic] = (message if isinstance(message, str) else _encode(message)).encode(), ns
+            self._latched[topic] = self._bytes(topic, message), ns
         if channel.has_sinks():
-            channel.log(self._latched[topic][0] if topic in LATCHED
-                        else (message if isinstance(message, str) else _encode(message)).encode(), log_time=ns)
+            channel.log(self._latched[topic][0] if topic in LATCHED else self._bytes(topic, message), log_time=ns)
+
+    @staticmethod
+    def _bytes(topic: str, message) -> bytes:
+        """``message`` as a log holds it (an absent optional field left out, never null: one JSON type per
+        field, which Foxglove's schema parser needs), encoded; the scene's come encoded already."""
+        return (message if isinstance(message, str) else _encode(T.as_logged(topic, message))).encode()
 
     def _subscribed(self, topic: str) -> None:
         """A client subscribed to ``topic``: a latched topic's last message goes out again."""
