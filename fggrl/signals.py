@@ -206,6 +206,17 @@ class _Critical:
             self.stops.release()
 
 
+def raise_if_stopped() -> None:
+    """Raise the stop signal that arrived inside ``stop_on_signals()`` if its ``Terminated`` was swallowed on
+    the way (``transitions`` catches BaseException around its finalize callbacks): the handler has set the
+    stop signals to be ignored by then, so without this the robot would walk on, deaf to every later signal.
+    A signal held by a ``hold`` waits for its release, as ever."""
+    stops = _active
+    if _arrived is not None and stops is not None and not stops._holds and stops.pending is None \
+            and threading.get_ident() == _MAIN:
+        raise Terminated(_arrived)
+
+
 def critical() -> _Critical:
     """A write that a stop signal must not cut: the signal waits until the block is done."""
     return _Critical()

@@ -220,3 +220,33 @@ def test_a_command_with_workers_stops_them_all_on_a_signal(case):
     while session_processes(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.05)  # a worker killed a moment ago may still be leaving
     assert session_processes(proc.pid) == [], "workers left behind"
+
+
+def test_a_stop_signal_that_a_library_swallowed_stops_the_run_at_the_next_step(monkeypatch):
+    """``transitions`` catches BaseException around its finalize callbacks: a Terminated raised there is
+    lost, and the handler has set the stop signals to be ignored by then. The runner takes the signal
+    at the next step boundary, so the robot halts instead of walking on, deaf to every signal."""
+    import os
+    import signal
+
+    from fggrl.episode import Setup
+    from fggrl.runtime import runner
+    from fggrl.runtime.supervisor import Supervisor
+    from fggrl.signals import Terminated, stop_on_signals
+
+    take_step, taken = Supervisor.take_step, []
+
+    def swallowing(self, step):
+        taken.append(step)
+        if step == 3:
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)  # the handler raises Terminated here...
+            except BaseException:  # ... and a library swallows it
+                pass
+        take_step(self, step)
+
+    monkeypatch.setattr(Supervisor, "take_step", swallowing)
+    setup = Setup.load()
+    with pytest.raises(Terminated) as stop, stop_on_signals():
+        runner.run_episode(setup, 1, steps=20)
+    assert stop.value.signum == signal.SIGTERM and taken == [1, 2, 3]

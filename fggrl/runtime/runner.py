@@ -14,7 +14,7 @@ from fggrl.backends.base import RobotBackend
 from fggrl.episode import Setup, StepRecord
 from fggrl.runtime.recorder import Recorder
 from fggrl.runtime.supervisor import Supervisor
-from fggrl.signals import describe
+from fggrl.signals import describe, raise_if_stopped
 
 
 def run_episode(setup: Setup, seed, *, backend: RobotBackend | None = None, recorder: Recorder | None = None,
@@ -33,6 +33,7 @@ def run_episode(setup: Setup, seed, *, backend: RobotBackend | None = None, reco
         sup.begin()
         current = None
         for step in range(1, n + 1):
+            raise_if_stopped()  # a stop signal that a library swallowed is taken here, at the latest
             clock(step)
             epoch = exp.epoch_at(step)
             if epoch is not current:
