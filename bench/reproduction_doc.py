@@ -14,6 +14,16 @@ FIGS = ("A", "C", "E", "all")
 NOISE = " (within noise)"
 
 
+def machine_note(run: dict) -> str:
+    """What the machine was doing while the timed runs ran: a load average under 1.5 per core is quiet."""
+    cpus, start, end = (run["machine_at_start"]["cpus"], run["machine_at_start"]["load"][0],
+                        run["machine_at_end"]["load"][0])
+    busy = max(start, end) > 1.5 * cpus
+    return (f"The machine has {cpus} cores; load average {start} at the start, {end} at the end: "
+            + ("it was shared with other jobs, so these times are upper bounds for a quiet machine."
+               if busy else "a quiet machine, nothing else running."))
+
+
 def short(key: str) -> str:
     return key.removeprefix("learning.").removeprefix("readings.")
 
@@ -285,11 +295,7 @@ def write_all(out: Path) -> None:
         "|---|---:|---:|---:|---:|---:|---:|",
         timing(two, 2), timing(one, 1),
         "",
-        "(search: the trials; wall: the whole command, confirmation included. An earlier version of this page "
-        "said the whole search took under 2 minutes; no run supports that for this search.) The machine has "
-        f"{run['machine_at_start']['cpus']} cores and was shared with other jobs: load average "
-        f"{run['machine_at_start']['load'][0]} at the start, {run['machine_at_end']['load'][0]} at the end, so these "
-        "times are upper bounds for a quiet machine.",
+        "(search: the trials; wall: the whole command, confirmation included.) " + machine_note(run),
         "",
         "## Commands",
         "",
