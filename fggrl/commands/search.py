@@ -69,14 +69,9 @@ def _progress(study, ran, target, seconds):
 
 
 def run(args) -> int:
-    from fggrl.errors import UsageError
     from fggrl.signals import describe, stop_on_signals
 
-    if args.episodes is not None and args.episodes < 1:
-        raise UsageError(f"--episodes must be at least 1, got {args.episodes}")
-    if args.trials < 0:
-        raise UsageError(f"--trials must be at least 0, got {args.trials}")
-    held = None
+    held = None  # (--trials and --episodes are bounded by their argparse types)
     with stop_on_signals():
         try:
             return _search(args)

@@ -16,15 +16,10 @@ class ServerStopped(FggrlError):
 
 
 def faults_of(args):
-    """The Faults the command line asks for (counts must not be negative)."""
+    """The Faults the command line asks for (its counts already bounded by fggrl.arguments)."""
     from fggrl.hardware.virtual import Faults
 
-    counts = {}
-    for name in ("silent_after", "garbage_after", "disconnect_after"):
-        n = getattr(args, name, None)
-        if n is not None and n < 0:
-            raise UsageError(f"--{name.replace('_', '-')} {n}: a number of commands, 0 or more")
-        counts[name] = n
+    counts = {name: getattr(args, name, None) for name in ("silent_after", "garbage_after", "disconnect_after")}
     return Faults(**counts, switches=getattr(args, "switches", None))
 
 
@@ -36,12 +31,7 @@ def run(args) -> int:
     from fggrl.signals import describe, stop_on_signals
     from fggrl.specs.robot import load_robot
 
-    if args.tcp is not None and not 0 <= args.tcp <= 65535:
-        raise UsageError(f"--tcp {args.tcp}: not a TCP port (0..65535)")
-    for n in args.disable_leg:
-        if not 1 <= n <= 6:
-            raise UsageError(f"--disable-leg {n}: legs are numbered 1..6")
-    faults = faults_of(args)
+    faults = faults_of(args)  # --tcp, --disable-leg and the counts are checked by their argparse types
     robot, hw = load_robot(args.robot), load_hardware(args.hardware)
     problems = check_reach(robot, hw)
     if problems:
