@@ -32,7 +32,7 @@ def physics(robot, specs):
     """The MuJoCo robot built from ``specs``."""
     from fggrl.physics.robot import PhysicsRobot
 
-    return PhysicsRobot(robot, *specs)
+    return PhysicsRobot(robot, *specs, seed=0)
 
 
 @pytest.fixture(scope="session")

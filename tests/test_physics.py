@@ -100,11 +100,13 @@ def test_a_diverging_simulation_is_one_line_and_a_backend_fault(robot, specs):
     import dataclasses
 
     hw, phys = specs
-    wild = dataclasses.replace(phys, timestep_s=0.02, armature_kgm2=0.0, stall_torque_nm=50.0, saturation_rad=1e-3,
+    # gains and a time step far past stability: it diverges whatever the seeded indefiniteness draws (milder
+    # values diverged for most seeds only, and the test failed on the others)
+    wild = dataclasses.replace(phys, timestep_s=0.05, armature_kgm2=0.0, stall_torque_nm=1e4, saturation_rad=1e-3,
                                no_load_speed_rad_s=1e3)
     with pytest.raises(PhysicsDiverged, match="diverged"):
-        PhysicsRobot(robot, hw, wild).stands((3, 3, 3, 0, 0, 5))
-    backend = MujocoBackend(robot, hw, wild)
+        PhysicsRobot(robot, hw, wild, seed=0).stands((3, 3, 3, 0, 0, 5))
+    backend = MujocoBackend(robot, hw, wild, seed=0)
     with pytest.raises(BackendFault) as err:
         backend.start((3, 3, 3, 0, 0, 5))
         backend.execute(Iteration(1, 1, (3, 3, 3, 0, 0, 5), (4, 4, 4, 0, 0, 0), 1, robot.landing_rule))
