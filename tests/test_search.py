@@ -410,6 +410,23 @@ def test_proposals_are_seeded_and_never_repeat_a_point_while_others_remain():
     assert at_one and all(sum(v != spec.literal[k] for k, v in p.items()) <= 2 for p in at_one)  # neighbours
 
 
+def test_a_level_tries_the_whole_neighbourhood_of_its_best_before_anything_farther():
+    """Section 6's search as a local search per level: every point one key from the level's best first."""
+    spec = load_search(SECTION6)
+    best = dict(spec.literal)  # the shipped defaults: one departure (Eq. (3)'s exponent)
+    second = {**best, "learning.readings.evaporation_order": "after-reward"}  # a reading: as many departures
+    held = [(best, 14000.0, True), (second, 15000.0, True)]
+    near = {propose._key(p) for p in propose.neighbourhood(spec, best)}
+    assert len(near) == sum(len(v) - 1 for v in spec.space.values()) and propose._key(second) in near
+    levels = spec.max_departures() + 1
+    level = len(spec.departures(best))
+    slots = [spec.startup_trials + level + levels * j for j in range(len(near))]  # the next slots of its level
+    taken = {propose._key(p) for p, _, _ in held}
+    points = [propose._key(propose.propose(spec, i, held, taken)) for i in slots]
+    assert set(points[:-1]) | {propose._key(second)} == near  # the best's neighbours, each once
+    assert points[-1] not in near and points[-1] != propose._key(best)  # then the next best's neighbourhood
+
+
 def test_the_shipped_profile_grades_each_value_from_the_registry():
     from fggrl.search.profile import profile_text
 

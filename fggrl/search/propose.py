@@ -4,10 +4,13 @@ The first ``startup_trials`` points are random with a given number of departures
 (``stratified_point``): a uniform draw over the space would almost never make few departures, since
 most keys have more departing values than faithful ones. After them, each slot of a batch takes one
 level of the front in turn (slot s of the batch starting at trial h takes level (h + s) mod (most + 1))
-and proposes a neighbour of that level's best trials: one of the level's three best, one or two of
-its keys set to another value (a neighbour may change the level: that is how levels are reached
-from their neighbours). A level that holds no trial yet gets a random point of its own. No point
-is proposed twice: a neighbour already in the study or in the batch is redrawn.
+and proposes a neighbour of that level's best trial: the best with one key set to another value, the
+untried ones of its neighbourhood in a seeded order, so that the whole neighbourhood of a level's best
+is tried before any point farther away (a local search for each level). A neighbour may change the
+level: a departure put back to its literal value (what that departure buys) or one added. When the
+best's neighbourhood is all tried, the level's next best takes its place, up to its three best; past
+them a neighbour changes one or two keys at random. A level that holds no trial yet gets a random
+point of its own. No point is proposed twice.
 
 Everything is drawn from ``numpy.random.default_rng([sampler seed, trial index])`` and reads only
 the trials complete before the batch, so a batch is the same whatever the number of workers.
@@ -19,8 +22,8 @@ import numpy as np
 
 from fggrl.search.spec import SearchSpec
 
-PARENTS = 3  # a level's best trials that its neighbours are drawn from
-TRIES = 200  # redraws of a neighbour already tried, before a random point of the level
+PARENTS = 3  # a level's best trials whose neighbourhoods are tried in turn
+TRIES = 200  # redraws of a farther neighbour already tried, before a random point of the level
 
 
 def _departing(spec: SearchSpec) -> list[str]:
@@ -49,6 +52,16 @@ def _key(point: dict) -> tuple:
     return tuple(sorted((k, repr(v)) for k, v in point.items()))
 
 
+def neighbourhood(spec: SearchSpec, parent: dict) -> list[dict]:
+    """Every point one key away from ``parent``, in the space's order."""
+    out = []
+    for k, values in spec.space.items():
+        for v in values:
+            if v != parent[k]:
+                out.append({**parent, k: v})
+    return out
+
+
 def neighbour(spec: SearchSpec, parent: dict, rng) -> dict:
     child = dict(parent)
     keys = [k for k in spec.space if len(spec.space[k]) > 1]
@@ -71,6 +84,12 @@ def propose(spec: SearchSpec, index: int, held: list[tuple[dict, float, bool]], 
     level = index % (most + 1)
     at_level = [(v, d, full) for v, d, full in held if len(spec.departures(v)) == level]
     ranked = sorted(at_level, key=lambda t: (not t[2], t[1]))[:PARENTS]  # fully screened first, then by fit
+    for parent, _, _ in ranked:  # the nearest untried point first
+        near = neighbourhood(spec, parent)
+        for j in rng.permutation(len(near)):
+            if _key(near[j]) not in taken:
+                taken.add(_key(near[j]))
+                return near[j]
     for _ in range(TRIES):
         if ranked:
             point = neighbour(spec, ranked[int(rng.integers(len(ranked)))][0], rng)
