@@ -36,7 +36,7 @@ from fggrl.specs.paths import LOGS_DIR  # noqa: E402
 
 OUT = LOGS_DIR / "reproduction"
 SEARCH = "specs/searches/section6.toml"
-TRIALS = 200
+TRIALS = 400
 
 
 def command(jobs: int, trials: int) -> list[str]:
@@ -71,7 +71,7 @@ def knockouts(result: dict) -> dict:
     points, names = [], []
     for trial, e in entries.items():
         for key in e["departures"]:
-            points.append({**e["readings"], key: spec.literal[key]})
+            points.append({**e["readings"], key: spec.text_value(key)})  # a departure's key has a literal value
             names.append((trial, key))
     out = {}
     if points:

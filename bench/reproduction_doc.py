@@ -124,6 +124,21 @@ def literal_section(res: dict, knock: dict) -> list[str]:
     return out
 
 
+def unsure_note(entry: dict) -> list[str]:
+    """The entry's departures whose grade the registry marks unsure, and what is left if they are readings."""
+    from fggrl.specs.grades import grade_of
+
+    unsure = [k for k in entry["departures"] if grade_of(k, entry["readings"][k]).unsure]
+    if not unsure:
+        return []
+    firm = [short(k) for k in entry["departures"] if k not in unsure]
+    return [f"Of its {entry['count']} departures, {len(unsure)} "
+            f"{'is' if len(unsure) == 1 else 'are'} graded with a doubt in the registry's note "
+            f"({', '.join(short(k) for k in unsure)}: see the grades above). A reader who takes "
+            f"{'it' if len(unsure) == 1 else 'them'} as readings finds that this profile departs from the text in "
+            f"{len(firm)} place{'' if len(firm) == 1 else 's'}: {', '.join(firm) or 'none'}.", ""]
+
+
 def write_profile(res: dict, run: dict) -> None:
     from fggrl.search.front import RULE
     from fggrl.search.profile import profile_text
@@ -221,9 +236,11 @@ def write_all(out: Path) -> None:
         "`fggrl/search/propose.py`) is a constrained search for each number of departures:",
         "",
         "- the first trial is the literal reading; the next random points are drawn level by level (each with",
-        "  a given number of departures); then each slot of a batch takes one level in turn and proposes a",
-        "  neighbour of one of that level's three best trials (one or two keys changed; a neighbour may land",
-        "  on another level, which is how levels fill from their neighbours); no point is proposed twice;",
+        "  a given number of departures); then each slot of a batch takes one level in turn and proposes an",
+        "  untried neighbour of that level's best trial (one key changed, in a seeded order), so the whole",
+        "  neighbourhood of a level's best is tried before any point farther away: a local search for each",
+        "  level. A neighbour may land on another level (a departure put back to the text's value, or one",
+        "  added), which is how levels fill from their neighbours. No point is proposed twice;",
         "- trials run in seeded batches of 8, screened together on the workers and told back in trial order,",
         "  so the trials, the front and the best are the same for any `--jobs` (the run below checks it);",
         "- **rungs**: 100 episodes on run seed 0, 200 more on seed 1, 700 more on seed 2; a trial goes on past a",
@@ -232,9 +249,12 @@ def write_all(out: Path) -> None:
         "  held-out seeds; the front is the best confirmed trial of each level.",
         "",
         "How the proposals were chosen (each measured once, `--trials 200 --jobs 2`, not re-run by this "
-        "script): optuna's multi-objective TPE on (deviance, departures) repeated 96 of its 200 trials and its "
-        "best confirmed deviance was 480; neighbours that must keep their level exactly reached 413; the "
-        "neighbours above reach the figures below.",
+        "script; best confirmed deviance, and the profile's): optuna's multi-objective TPE on (deviance, "
+        "departures) repeated 96 of its 200 trials and reached 480; random neighbours that had to keep their "
+        "level exactly, 413; random neighbours of a level's three best (one or two keys changed), 272 (profile "
+        "277, 4 departures); adding knock-outs and knock-ins of the levels beside, 313; the whole neighbourhood "
+        "of a level's best before anything farther (above), 77 (profile 89, 4 departures). "
+        f"This page's run uses {run['trials']} trials.",
         "",
         f"The front ({res['trials']} trials: {res['complete']} ran every rung, {res['pruned']} stopped at a rung, "
         f"{res['repeats']} repeats):",
@@ -255,6 +275,7 @@ def write_all(out: Path) -> None:
         f"{prof['deviance_se']:.1f}), shipped as `specs/learning-section6.toml`, whose comments grade each value "
         "that is not literal from the registry.",
         "",
+        *unsure_note(prof),
         "### What each departure buys",
         "",
         *knockout_table(res, knock, prof, "The profile"),
@@ -267,10 +288,10 @@ def write_all(out: Path) -> None:
         level = res["front"][len(ref["departures"])]
         f = ref["per_1000"]
         lines += [
-            "### The profile shipped before, and what the search has not reached",
+            "### The profile of the search that did not count departures",
             "",
-            f"The profile shipped before this page (revision {ref['revision']}, found by a single-objective search "
-            "that did not count departures) confirms on the same seeds at A "
+            f"The profile shipped at revision {ref['revision']}, found by a single-objective search "
+            "that did not count departures, confirms on the same seeds at A "
             f"{f['A']:.0f}, C {f['C']:.0f}, E {f['E']:.0f}, all three {f['all']:.0f}, deviance {ref['deviance']:.1f} "
             f"(se {ref['deviance_se']:.1f}), with **{len(ref['departures'])} departures** by the registry "
             f"({', '.join(short(k) for k in ref['departures'])}).",
@@ -278,7 +299,7 @@ def write_all(out: Path) -> None:
              if level["trial"] is not None else "The front holds no entry with as many departures")
             + f", and its best entry {best['deviance']:.1f}: "
             + (f"so this search, at {run['trials']} trials, has not found the best fits with many departures. "
-               "The front is the front of what the study holds, and the profile is chosen from it; the previous "
+               "The front is the front of what the study holds, and the profile is chosen from it; that "
                "profile fits better, with more departures."
                if ref["deviance"] < best["deviance"] - 2 * ref["deviance_se"] else "the front found matches it or does better, with at most as many departures."),
             "",

@@ -10,8 +10,8 @@ from fggrl import arguments as A
 def add_parsers(sub) -> None:
     p = sub.add_parser("search", help="search the readings for the front of fit to section 6 against departures")
     p.add_argument("search", metavar="SEARCH_SPEC", help="search file, e.g. specs/searches/section6.toml")
-    p.add_argument("--trials", type=A.bounded(1, A.MAX_TRIALS), default=200,
-                   help="complete trials the study holds when done, exactly (default 200); a resumed study "
+    p.add_argument("--trials", type=A.bounded(1, A.MAX_TRIALS), default=400,
+                   help="complete trials the study holds when done, exactly (default 400); a resumed study "
                         "runs the rest")
     p.add_argument("--episodes", type=A.episodes, default=None,
                    help="screening episodes of a complete trial (default: the search file's last rung; "

@@ -97,6 +97,11 @@ class SearchSpec:
         """The keys at which ``values`` departs from the text (fggrl.specs.grades), in the space's order."""
         return [k for k in self.space if self.grades[k][values[k]].grade == "departure"]
 
+    def text_value(self, key: str):
+        """The value of ``key`` graded literal: what the text states (the shipped default may depart from it,
+        as Eq. (3)'s weight does); None where every value is a reading."""
+        return next((v for v in self.space[key] if self.grades[key][v].grade == "literal"), None)
+
     def max_departures(self) -> int:
         """The most departures a point of the space can make: one per key with a departing value."""
         return sum(any(g.grade == "departure" for g in by.values()) for by in self.grades.values())

@@ -33,6 +33,11 @@ class Graded:
     quote: str
     note: str = ""
 
+    @property
+    def unsure(self) -> bool:
+        """The grade's note says a reviewer might grade it otherwise."""
+        return "Unsure:" in self.note
+
 
 def _g(grade: Grade, section: str, quote: str, note: str = "") -> Graded:
     return Graded(grade, section, quote, note)
