@@ -47,6 +47,7 @@ def bounded(low: int, high: int, name: str = "number"):
 
 seed = bounded(0, MAX_SEED, "seed")
 episodes = bounded(1, MAX_EPISODES, "episodes")
+episodes_or_none = bounded(0, MAX_EPISODES, "episodes")  # where 0 runs none
 steps = bounded(1, MAX_STEPS, "steps")
 jobs = bounded(1, MAX_JOBS, "jobs")
 port = bounded(0, MAX_PORT, "port")

@@ -35,7 +35,7 @@ TABLE = Path(__file__).with_name("doc_commands.toml")
 REFERENCE = ROOT / "docs" / "commands.md"
 FENCE = re.compile(r"^(\s*)```(\S*)")
 RUNNABLE_FENCES = {"", "sh", "bash", "shell", "console"}
-PLACEHOLDER = re.compile(r"(?<![\w/.=-])[A-Z][A-Z0-9_]{1,}(?![\w.])|\S\|\S|\.\.\.")
+PLACEHOLDER = re.compile(r"(?<![\w/.=-])[A-Z][A-Z0-9_]*(?![\w.])|\S\|\S|\.\.\.")
 
 
 @dataclass(frozen=True)
@@ -107,6 +107,19 @@ def extract(path: Path) -> list[DocCommand]:
 
 def all_commands() -> list[DocCommand]:
     return [c for path in docs() for c in extract(path)]
+
+
+INLINE = re.compile(r"`((?:fggrl|python -m fggrl) [^`]+)`")
+
+
+def inline_commands() -> list[DocCommand]:
+    """The fggrl commands written in the prose's inline code (``fggrl x --y z``), placeholders and all."""
+    out = []
+    for path in docs():
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            for m in INLINE.finditer(line):
+                out.append(DocCommand(str(path.relative_to(ROOT)), n, m.group(1).replace("\\|", "|")))
+    return out
 
 
 def table() -> dict:

@@ -57,6 +57,20 @@ def test_every_documented_line_is_a_command_the_test_knows():
     assert not unknown, f"a documented line that is neither fggrl, a bench script nor a setup line: {unknown}"
 
 
+def test_every_command_in_the_prose_parses_and_names_files_that_exist(monkeypatch):
+    """The prose's inline ``fggrl ...`` with options and no placeholder is a command a reader copies: it parses
+    as written (documented values too: the [small] sizes never replace them here) and names shipped files."""
+    monkeypatch.chdir(ROOT)
+    inline = [c for c in dc.inline_commands() if not dc.placeholder(c) and any(w.startswith("-") for w in c.argv)]
+    assert len(inline) >= 20  # the extraction still finds them
+    fragments = SPEC["inline"]["fragments"]
+    results = [dc.run_line({"where": c.where, "text": c.text, "argv": c.argv, "mode": "parse", "exit": 0})
+               for c in inline if c.text not in fragments]
+    assert not _failures(results), "\n".join(_failures(results))
+    seen = {c.text for c in inline}
+    assert not [f for f in fragments if f not in seen], "fragments of tests/doc_commands.toml no doc shows"
+
+
 def test_bench_commands_name_scripts_and_options_that_exist():
     """bench/ is a clone's (the docs run it with .venv/bin/python): the script exists and takes the options."""
     bench = [c for c in COMMANDS if dc.kind(c, SPEC["setup"]) == "bench"]

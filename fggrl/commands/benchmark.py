@@ -32,8 +32,9 @@ def add_parsers(sub) -> None:
     f = bsub.add_parser("faults", help="each leg lifted or locked: stable five-legged cycles, FGGRL, classic gaits")
     f.add_argument("--episodes", type=A.episodes, default=1000,
                    help=f"FGGRL episodes of Table 1 per lifted leg (default 1000, at most {A.MAX_EPISODES:,})")
-    f.add_argument("--locked-episodes", type=A.episodes, default=None,
-                   help="FGGRL episodes per locked leg and position (default: --episodes)")
+    f.add_argument("--locked-episodes", type=A.episodes_or_none, default=None,
+                   help="FGGRL episodes per locked leg and position (default: --episodes; 0: none, the locked "
+                        "legs' exact optima only)")
     f.add_argument("--seed", type=A.seed, default=0, help="run seed (default 0)")
     f.add_argument("--jobs", "-j", type=A.jobs, default=None, help="worker processes (default and most: every CPU)")
     f.add_argument("--experiment", help="experiment spec (default: specs/experiments/paper-table1.toml)")
