@@ -87,19 +87,11 @@ def knockouts(result: dict) -> dict:
 PREVIOUS = "5038695"  # the revision whose specs/learning-section6.toml this page's profile replaces
 
 
-def point_of(spec, profile: Path) -> dict:
-    """The point of the space that a learning profile holds."""
-    from fggrl.batch.overrides import SpecBase
-
-    base = SpecBase(spec.base.paths["experiment"], learning=profile)
-    held = base.setup({}).learning
-    return {key: next(v for v in values if base.setup({key: v}).learning == held) for key, values in spec.space.items()}
-
-
 def reference() -> dict:
     """The profile shipped before this page (revision PREVIOUS), confirmed on the same held-out seeds."""
     from fggrl.search.confirm import confirm_many
     from fggrl.search.pool import EpisodePool
+    from fggrl.search.profile import point_of
     from fggrl.search.spec import load_search
 
     spec = load_search(ROOT / SEARCH)

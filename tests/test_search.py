@@ -20,6 +20,7 @@ from fggrl.rng import episode_seeds
 from fggrl.search import optimize, propose
 from fggrl.search.effects import effects
 from fggrl.search.objective import binomial_deviance, summed_deviance
+from fggrl.search.profile import point_of
 from fggrl.search.spec import load_search, scaled_rungs
 from fggrl.specs.paths import SPECS_DIR
 
@@ -249,16 +250,6 @@ def test_effects_find_the_key_that_drives_the_response():
 
 # --- the shipped profile ------------------------------------------------------------------------------
 
-def _point(spec, profile) -> dict:
-    """The value of each key of the space that the profile holds (StopIteration if none of them)."""
-    from fggrl.batch.overrides import SpecBase
-
-    base = SpecBase(TABLE1, learning=profile)
-    held = base.setup({}).learning
-    return {key: next(v for v in values if base.setup({key: v}).learning == held)
-            for key, values in spec.space.items()}
-
-
 def test_section6_profile_is_a_point_of_the_space_with_literal_criteria(capsys):
     from fggrl.specs.learning import FiveLeggedSuccess, SuccessMargin, load_learning
 
@@ -267,7 +258,7 @@ def test_section6_profile_is_a_point_of_the_space_with_literal_criteria(capsys):
     assert learning.readings.success_margin is SuccessMargin.EVERY
     assert learning.readings.five_legged_success is FiveLeggedSuccess.FIRST_ATTEMPT
     spec = load_search(SECTION6)
-    values = _point(spec, profile)
+    values = point_of(spec, profile)
     assert spec.base.setup(values).learning == learning  # exactly that point, nothing else changed
     assert values != spec.literal
     assert main(["montecarlo", "--learning", str(profile), "--episodes", "2", "--jobs", "1", "--json"]) == 0
@@ -432,7 +423,7 @@ def test_the_shipped_profile_grades_each_value_from_the_registry():
 
     path = SPECS_DIR / "learning-section6.toml"
     spec = load_search(SECTION6)
-    values = _point(spec, path)
+    values = point_of(spec, path)
     text = path.read_text()
     header = [line[2:] if line.startswith("# ") else line[1:] for line in text.split("\n\n", 1)[0].splitlines()]
     assert profile_text(values, header) == text  # the body, comments and all, is what the registry writes

@@ -68,3 +68,14 @@ def profile_text(values: dict, header: list[str], base: Path = SPECS_DIR / "lear
         v = v if isinstance(v, bool) else str(v)
         lines += _comment(f"learning.readings.{name}", v) + [f"{name} = {_toml(v)}"]
     return "\n".join(lines) + "\n"
+
+
+def point_of(spec, profile: str | Path) -> dict:
+    """The point of ``spec``'s space that the learning profile ``profile`` holds: for each key, the value
+    that gives the profile's learning spec (StopIteration if none of the key's values does)."""
+    from fggrl.batch.overrides import SpecBase
+
+    base = SpecBase(spec.base.paths["experiment"], learning=profile)
+    held = base.setup({}).learning
+    return {key: next(v for v in values if base.setup({key: v}).learning == held) for key, values in spec.space.items()}
+
