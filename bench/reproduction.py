@@ -10,7 +10,8 @@ The run phase (its outputs in logs/reproduction/):
    and whether the two gave the same trials, front and best (they must);
 3. for the profile's entry and the best entry of the front: the entry with each of its departures put
    back to the literal value, one at a time, confirmed on the same held-out seeds (what each departure
-   buys); and the profile shipped before this page (revision PREVIOUS), confirmed the same way.
+   buys); and the profile shipped at revision PREVIOUS (a search that did not count departures),
+   confirmed the same way.
 
 The write phase renders docs/reproduction.md (the grades table from ``fggrl.specs.grades``, the front,
 the literal reading, the knock-outs, the time and episodes) and writes the profile chosen by the rule
@@ -84,11 +85,11 @@ def knockouts(result: dict) -> dict:
     return out
 
 
-PREVIOUS = "5038695"  # the revision whose specs/learning-section6.toml this page's profile replaces
+PREVIOUS = "5038695"  # the revision of the single-objective search's profile (8 departures), confirmed beside the front
 
 
 def reference() -> dict:
-    """The profile shipped before this page (revision PREVIOUS), confirmed on the same held-out seeds."""
+    """The profile shipped at revision PREVIOUS, confirmed on the same held-out seeds."""
     from fggrl.search.confirm import confirm_many
     from fggrl.search.pool import EpisodePool
     from fggrl.search.profile import point_of

@@ -78,4 +78,3 @@ def point_of(spec, profile: str | Path) -> dict:
     base = SpecBase(spec.base.paths["experiment"], learning=profile)
     held = base.setup({}).learning
     return {key: next(v for v in values if base.setup({key: v}).learning == held) for key, values in spec.space.items()}
-
