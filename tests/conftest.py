@@ -1,9 +1,15 @@
 import dataclasses
 
 import pytest
+from hypothesis import settings
 
 from fggrl.model.tables import build_tables
 from fggrl.specs.robot import load_robot
+
+# Property tests judge behaviour, never speed: no per-example deadline (on a loaded machine a fast
+# example can be slow, and hypothesis would call that flaky); a failure prints the blob that replays it.
+settings.register_profile("fggrl", deadline=None, print_blob=True)
+settings.load_profile("fggrl")
 
 
 @pytest.fixture(scope="session")
