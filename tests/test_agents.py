@@ -7,7 +7,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import fggrl.gym  # noqa: F401
@@ -72,6 +72,7 @@ def test_score_regrets_against_the_optimum_and_counts_the_return():
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(0, 1000, allow_nan=False), min_size=1, max_size=12))
+@example([341.74407408794025] * 3)  # found by CI: their mean rounds 1 ulp above them
 def test_bootstrap_intervals_keep_the_bounds_of_the_values(values):
     """A count (falls, steps) never gets an interval below 0: the interval lies within the values."""
     m, lo, hi = bootstrap_mean(values)

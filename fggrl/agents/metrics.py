@@ -94,10 +94,11 @@ def bootstrap_mean(values: list[float], level: float = 0.95, resamples: int = BO
     """The mean over seeds and its percentile-bootstrap interval (the mean itself for one value). The
     interval lies within the smallest and largest value, so it keeps any bound the values keep."""
     x = np.asarray(values, dtype=float)
-    m = float(x.mean())
+    low, high = x.min(), x.max()  # a mean can round past them (of three equal values, by 1 ulp)
+    m = float(np.clip(x.mean(), low, high))
     if len(x) < 2:
         return m, m, m
     rng = np.random.default_rng(seed)
     means = x[rng.integers(0, len(x), size=(resamples, len(x)))].mean(axis=1)
-    lo, hi = np.quantile(means, [(1 - level) / 2, (1 + level) / 2])
-    return m, float(max(lo, x.min())), float(min(hi, x.max()))
+    lo, hi = np.clip(np.quantile(means, [(1 - level) / 2, (1 + level) / 2]), low, high)
+    return m, float(lo), float(hi)
