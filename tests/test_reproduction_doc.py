@@ -37,10 +37,10 @@ def quoted(text: str) -> dict:
 @pytest.fixture(scope="module")
 def confirmed():
     spec = load_search(SPECS_DIR / "searches" / "section6.toml")
-    points = [dict(spec.literal), point_of(spec, PROFILE)]
+    points = {"literal reading": dict(spec.literal), "profile": point_of(spec, PROFILE)}
     with EpisodePool(1) as pool:
-        literal, profile = confirm_many(spec, points, pool)
-    return spec, points, {"literal reading": literal, "profile": profile}
+        results = confirm_many(spec, list(points.values()), pool)
+    return spec, points, dict(zip(points, results))
 
 
 @pytest.mark.parametrize("label", ["literal reading", "profile"])
@@ -50,7 +50,7 @@ def test_the_quoted_figures_regenerate_on_the_held_out_seeds(confirmed, label):
     departures, per_1000, deviance = in_short(label)
     assert {k: round(1000 * r["rate"][k]) for k in FIGS} == per_1000
     assert r["deviance_per_1000"] == pytest.approx(deviance, abs=0.5 if label == "literal reading" else 0.05)
-    assert len(spec.departures(points[label == "profile"])) == departures
+    assert len(spec.departures(points[label])) == departures
 
 
 def test_the_readme_and_the_profile_quote_the_page():

@@ -394,7 +394,7 @@ def test_proposals_are_seeded_and_never_repeat_a_point_while_others_remain():
     pa = [propose.propose(spec, i, held, a) for i in range(60)]
     pb = [propose.propose(spec, i, held, b) for i in range(60)]
     assert pa == pb
-    assert len({propose._key(p) for p in pa}) == 60
+    assert len({propose.point_key(p) for p in pa}) == 60
     levels = spec.max_departures() + 1
     assert all(len(spec.departures(p)) == i % levels for i, p in enumerate(pa[:spec.startup_trials]))
     at_one = [p for i, p in enumerate(pa) if i >= spec.startup_trials and i % levels == 1]
@@ -407,15 +407,15 @@ def test_a_level_tries_the_whole_neighbourhood_of_its_best_before_anything_farth
     best = dict(spec.literal)  # the shipped defaults: one departure (Eq. (3)'s exponent)
     second = {**best, "learning.readings.evaporation_order": "after-reward"}  # a reading: as many departures
     held = [(best, 14000.0, True), (second, 15000.0, True)]
-    near = {propose._key(p) for p in propose.neighbourhood(spec, best)}
-    assert len(near) == sum(len(v) - 1 for v in spec.space.values()) and propose._key(second) in near
+    near = {propose.point_key(p) for p in propose.neighbourhood(spec, best)}
+    assert len(near) == sum(len(v) - 1 for v in spec.space.values()) and propose.point_key(second) in near
     levels = spec.max_departures() + 1
     level = len(spec.departures(best))
     slots = [spec.startup_trials + level + levels * j for j in range(len(near))]  # the next slots of its level
-    taken = {propose._key(p) for p, _, _ in held}
-    points = [propose._key(propose.propose(spec, i, held, taken)) for i in slots]
-    assert set(points[:-1]) | {propose._key(second)} == near  # the best's neighbours, each once
-    assert points[-1] not in near and points[-1] != propose._key(best)  # then the next best's neighbourhood
+    taken = {propose.point_key(p) for p, _, _ in held}
+    points = [propose.point_key(propose.propose(spec, i, held, taken)) for i in slots]
+    assert set(points[:-1]) | {propose.point_key(second)} == near  # the best's neighbours, each once
+    assert points[-1] not in near and points[-1] != propose.point_key(best)  # then the next best's neighbourhood
 
 
 def test_the_shipped_profile_grades_each_value_from_the_registry():

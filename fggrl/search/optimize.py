@@ -34,7 +34,7 @@ from optuna.trial import TrialState
 from fggrl.errors import UsageError
 from fggrl.search import storage as st
 from fggrl.search.objective import per_1000, summed_deviance
-from fggrl.search.propose import propose
+from fggrl.search.propose import point_key, propose
 from fggrl.search.spec import SearchSpec
 from fggrl.search.study import counts
 from fggrl.signals import critical
@@ -79,20 +79,16 @@ def fail_stale(study) -> int:
     return len(stale)
 
 
-def _key(params: dict) -> tuple:
-    return tuple(sorted((k, repr(v)) for k, v in params.items()))
-
-
 def requeue_interrupted(study) -> int:
     """The failed trials after the last complete one (an interrupted batch) are enqueued again, in order."""
     trials = study.get_trials(deepcopy=False)
     last = max((t.number for t in trials if t.state is TrialState.COMPLETE), default=-1)
-    waiting = [_key(t.params) for t in trials if t.state is TrialState.WAITING]
+    waiting = [point_key(t.params) for t in trials if t.state is TrialState.WAITING]
     again = [t for t in trials if t.state is TrialState.FAIL and t.number > last and t.params]
     n = 0
     for t in again:
-        if _key(t.params) in waiting:
-            waiting.remove(_key(t.params))
+        if point_key(t.params) in waiting:
+            waiting.remove(point_key(t.params))
             continue
         study.enqueue_trial(dict(t.params), user_attrs={k: v for k, v in t.user_attrs.items() if k == "literal"},
                             skip_if_exists=False)
@@ -130,12 +126,12 @@ class Screening:
         spec = self.spec
         n = len(values)
         levels = [len(spec.departures(v)) for v in values]
-        earlier = {_key(t.params): t for t in complete(self.study) if "duplicate_of" not in info(t)}
+        earlier = {point_key(t.params): t for t in complete(self.study) if "duplicate_of" not in info(t)}
         first: dict[tuple, int] = {}
         results: list[dict | None] = [None] * n
         alive = []
         for i, v in enumerate(values):
-            k = _key(v)
+            k = point_key(v)
             if k in earlier:
                 t = earlier[k]
                 results[i] = {**info(t), "episodes": 0, "duplicate_of": t.number, "value": t.values[0]}
@@ -194,7 +190,7 @@ def run_search(spec: SearchSpec, study, pool, trials: int, url: str, progress=No
             every = study.get_trials(deepcopy=False)
             done = [(dict(t.params), t.values[0], info(t).get("reached") == spec.rungs[-1])
                     for t in every if t.state is TrialState.COMPLETE and "duplicate_of" not in info(t)]
-            taken = {_key(t.params) for t in every if t.params}
+            taken = {point_key(t.params) for t in every if t.params}
             waiting = sum(t.state is TrialState.WAITING for t in every)
             for index in range(held + waiting, held + min(spec.batch, trials - held)):
                 with critical():

@@ -48,7 +48,8 @@ def stratified_point(spec: SearchSpec, index: int) -> dict:
     return point_at_level(spec, index % (spec.max_departures() + 1), np.random.default_rng([spec.sampler_seed, index]))
 
 
-def _key(point: dict) -> tuple:
+def point_key(point: dict) -> tuple:
+    """A point as a hashable key, the same for equal points (the study's trials and the proposals)."""
     return tuple(sorted((k, repr(v)) for k, v in point.items()))
 
 
@@ -78,7 +79,7 @@ def propose(spec: SearchSpec, index: int, held: list[tuple[dict, float, bool]], 
     rng = np.random.default_rng([spec.sampler_seed, index])
     if index < spec.startup_trials:
         point = stratified_point(spec, index)
-        taken.add(_key(point))
+        taken.add(point_key(point))
         return point
     most = spec.max_departures()
     level = index % (most + 1)
@@ -87,15 +88,15 @@ def propose(spec: SearchSpec, index: int, held: list[tuple[dict, float, bool]], 
     for parent, _, _ in ranked:  # the nearest untried point first
         near = neighbourhood(spec, parent)
         for j in rng.permutation(len(near)):
-            if _key(near[j]) not in taken:
-                taken.add(_key(near[j]))
+            if point_key(near[j]) not in taken:
+                taken.add(point_key(near[j]))
                 return near[j]
     for _ in range(TRIES):
         if ranked:
             point = neighbour(spec, ranked[int(rng.integers(len(ranked)))][0], rng)
         else:
             point = point_at_level(spec, level, rng)
-        if _key(point) not in taken:
+        if point_key(point) not in taken:
             break
-    taken.add(_key(point))
+    taken.add(point_key(point))
     return point
