@@ -98,10 +98,10 @@ def command_wall(episodes: int, jobs: int, repeats: int) -> float:
 def runtime_ratio(timer: Timer, repeats: int) -> float | None:
     try:
         from fggrl.runtime.runner import run_episode as runtime_episode
-        from fggrl.runtime.supervisor import load_machines
+        from fggrl.runtime.models import load_machines
     except ImportError:
         return None
-    from fggrl.batch.engine import run_episode
+    from reference import run_episode
     from fggrl.episode import Setup
     from fggrl.rng import episode_seeds
 

@@ -31,19 +31,19 @@ from pathlib import Path
 from revision import ROOT, export
 
 ONE_EPISODE = ("from fggrl.episode import Setup; from fggrl.kernel.run import KernelSetup; "
-               "import time; t = time.perf_counter(); KernelSetup(Setup.load()).run(1); "
+               "from fggrl.runtime.models import compiled; import time; t = time.perf_counter(); KernelSetup(Setup.load(), None, compiled()).run(1); "
                "print(time.perf_counter() - t)")
 
 
 def per_episode(repeats: int, n_kernel: int = 200, n_engine: int = 20) -> dict[str, tuple[float, float]]:
     """(median CPU ms, median wall ms) per episode of each form, interleaved repeat by repeat."""
-    from fggrl.batch.engine import run_episode
+    from reference import run_episode
     from fggrl.batch.summary import summarize
     from fggrl.episode import Setup
     from fggrl.kernel.run import KernelSetup
 
     setup = Setup.load()
-    ks = KernelSetup(setup)
+    ks = KernelSetup(setup, None, compiled())
     forms = {
         "engine (Python reference)": (lambda i: run_episode(setup, i, i), n_engine),
         "engine + summary": (lambda i: summarize(run_episode(setup, i, i), setup, i), n_engine),

@@ -90,7 +90,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
     from fggrl.episode import Setup
-    from fggrl.runtime.supervisor import load_machines
+    from fggrl.runtime.models import load_machines
 
     setup, machines = Setup.load(), load_machines()
     figures = {v: [] for v in VARIANTS}

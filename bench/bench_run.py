@@ -31,7 +31,7 @@ def in_process(runs: int, tmp: Path) -> tuple[float, float, int]:
     from fggrl.episode import Setup
     from fggrl.runtime.recorder import Recorder, open_log
     from fggrl.runtime.runner import run_episode
-    from fggrl.runtime.supervisor import load_machines
+    from fggrl.runtime.models import load_machines
 
     setup, machines = Setup.load(), load_machines()
     setup.tables, setup.successor_sets  # built once, as a long session would

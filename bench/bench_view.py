@@ -65,7 +65,7 @@ def by_topic(path: Path) -> tuple[Counter, Counter, int]:
 
 def in_process(runs: int) -> None:
     from fggrl.episode import Setup
-    from fggrl.runtime.supervisor import load_machines
+    from fggrl.runtime.models import load_machines
 
     setup, machines = Setup.load(), load_machines()
     setup.tables, setup.successor_sets  # built once, as a long session would

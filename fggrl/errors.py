@@ -58,3 +58,29 @@ def require(module: str, extra: str, what: str):
         if exc.name != module.partition(".")[0]:
             raise  # the module is there but something it needs is not: a real fault, shown as such
         raise UsageError(f"{what} needs {module}: pip install 'fggrl[{extra}]'") from None
+
+
+class MachineStuck(FggrlError):
+    """No transition of the supervisor fits: the machine definition misses a case."""
+
+    @classmethod
+    def at(cls, path: str, trigger: str, state: str, step: int) -> "MachineStuck":
+        """What both engines (the runtime, the compiled interpreter) say."""
+        return cls(one_line(f"{path}: no {trigger!r} transition from {state!r} fits (step {step})"))
+
+
+class MachineLivelock(FggrlError):
+    """The supervisor fired more events in one step than its machine allows without waiting again."""
+
+    @classmethod
+    def at(cls, path: str, step: int, bound: int, state: str, trigger: str) -> "MachineLivelock":
+        return cls(one_line(f"{path}: step {step} fired {bound} events without the machine waiting again "
+                            f"(machine.max_events_per_step): stopped in state {state!r} before trigger {trigger!r}"))
+
+
+class MoveRefused(FggrlError):
+    """A commanded leg move that the leg machine's guards refuse: a bug in whoever commanded it."""
+
+    @classmethod
+    def at(cls, leg: int, move: str, state, target, v) -> "MoveRefused":
+        return cls(f"leg {leg}: {move} {state} -> {target} at v={v} is not a legal move")

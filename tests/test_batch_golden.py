@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from fggrl.batch.engine import run_episode
+from reference import run_episode
 from fggrl.batch.overrides import setup_with
 from fggrl.rng import episode_seeds
 

@@ -6,7 +6,7 @@ equal: states, speeds, sources, margins, rewards, table sizes, attempts and fall
 
 import pytest
 
-from fggrl.batch.engine import run_episode as batch_episode
+from reference import run_episode as batch_episode
 from fggrl.episode import Setup
 from fggrl.runtime.recorder import MemoryWriter, Recorder
 from fggrl.runtime.runner import run_episode

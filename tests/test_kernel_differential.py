@@ -1,4 +1,4 @@
-"""The compiled kernel (fggrl.kernel) and the readable Python reference (fggrl.batch.engine, built on
+"""The compiled kernel (fggrl.kernel) and the readable Python reference (tests/reference.py, built on
 fggrl.fsg and fggrl.learning) give the same StepRecords, step for step, under every reading.
 
 Both draw the uniforms of docs/kernel.md in the same order, so every field must be equal, floats bit
@@ -14,9 +14,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fggrl.batch.engine import run_episode
+from reference import run_episode
 from fggrl.batch.overrides import setup_with
 from fggrl.kernel.run import KernelSetup
+from fggrl.runtime.models import compiled
 from fggrl.rng import episode_seeds
 from fggrl.specs.learning import READING_TYPES
 from fggrl.specs.paths import SPECS_DIR
@@ -40,7 +41,7 @@ def _setup(key: str):
 def _same(overrides: dict, episodes: int, steps: int | None = None) -> set:
     """Assert kernel == engine on ``episodes`` episodes; the (legs, source) kinds they went through."""
     setup = _setup(json.dumps(overrides, sort_keys=True))
-    ks = KernelSetup(setup, steps)
+    ks = KernelSetup(setup, steps, compiled())
     kinds = set()
     for i, seed in enumerate(episode_seeds(RUN_SEED, episodes)):
         want, got = run_episode(setup, seed, i, steps=steps), ks.records(seed, i)
@@ -78,7 +79,7 @@ def test_other_spec_values(overrides):
 
 def test_another_experiment_and_a_longer_run():
     setup = setup_with(experiment=SPECS_DIR / "experiments" / "other-speeds-left-rear.toml")
-    ks = KernelSetup(setup, steps=700)
+    ks = KernelSetup(setup, 700, compiled())
     for i, seed in enumerate(episode_seeds(RUN_SEED, 3)):
         assert ks.records(seed, i) == run_episode(setup, seed, i, steps=700)
 
@@ -88,7 +89,7 @@ def _same_summaries(overrides: dict, episodes: int, steps: int | None = None) ->
     from fggrl.batch.summary import summarize
 
     setup = _setup(json.dumps(overrides, sort_keys=True))
-    ks = KernelSetup(setup, steps)
+    ks = KernelSetup(setup, steps, compiled())
     for i, seed in enumerate(episode_seeds(RUN_SEED, episodes)):
         want, got = summarize(run_episode(setup, seed, i, steps=steps), setup, i), ks.summary(seed, i)
         assert got == want, f"{overrides}, episode {i}"
@@ -121,7 +122,7 @@ def test_random_combinations_of_readings(overrides, seed):
     from fggrl.batch.summary import summarize
 
     setup = _setup(json.dumps(overrides, sort_keys=True))
-    ks, want = KernelSetup(setup), run_episode(setup, seed, 5)
+    ks, want = KernelSetup(setup, None, compiled()), run_episode(setup, seed, 5)
     assert ks.records(seed, 5) == want
     assert ks.summary(seed, 5) == summarize(want, setup, 5)
 
@@ -138,7 +139,7 @@ def _as_arrays(records, setup):
     import numpy as np
 
     from fggrl.episode import SOURCES
-    from fggrl.kernel import episode as k
+    from fggrl.kernel import rules as k
 
     names = [e.name for e in setup.experiment.epochs]
     R, RF = np.zeros((len(records), 12), dtype=np.int32), np.zeros((len(records), 2))
@@ -186,7 +187,7 @@ def test_the_compiled_judge_on_any_records(readings):
     from fggrl.batch.summary import summarize
 
     setup = _setup(json.dumps({**SHORT, **readings}, sort_keys=True))
-    ks = KernelSetup(setup)
+    ks = KernelSetup(setup, None, compiled())
 
     @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
     @given(records=judged_records(setup))

@@ -15,7 +15,7 @@ from fggrl.log import topics as T
 from fggrl.log.reader import read_log
 from fggrl.runtime.recorder import Recorder, open_log, run_event
 from fggrl.runtime.runner import run_episode
-from fggrl.runtime.supervisor import load_machines
+from fggrl.runtime.models import load_machines
 from fggrl.view import scene_builder
 
 pytest.importorskip("foxglove")

@@ -9,7 +9,8 @@ from fggrl.errors import SpecError
 from fggrl.model.state import RETURN, SPEEDS
 from fggrl.model.stepping import LANDING_RULES, leg_move_name
 from fggrl.runtime.leg import LEG, Leg, MoveRefused
-from fggrl.runtime.machines import build_machine, load_machine
+from fggrl.runtime.machines import build_machine
+from fggrl.runtime.models import load_machine
 from fggrl.runtime.render import to_mermaid, to_text
 from fggrl.runtime.supervisor import SUPERVISOR, Supervisor
 from fggrl.specs.paths import MACHINES_DIR
@@ -262,7 +263,8 @@ def test_structural_errors_name_file_and_entry(tmp_path, capsys, case):
 
 def test_step_recorders_are_registered_actions():
     from fggrl.runtime.machine_checks import STEP_RECORDED
-    from fggrl.runtime.registry import ACTION, registries
+    from fggrl.runtime.models import registries
+    from fggrl.runtime.registry import ACTION
 
     for model, (trigger, actions) in STEP_RECORDED.items():
         reg = registries()[model]

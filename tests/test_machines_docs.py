@@ -2,8 +2,8 @@
 
 from pathlib import Path
 
-from fggrl.runtime.machines import load_machine
-from fggrl.runtime.registry import registries
+from fggrl.runtime.models import load_machine
+from fggrl.runtime.models import registries
 from fggrl.runtime.render import to_mermaid
 
 DOC = (Path(__file__).resolve().parents[1] / "docs" / "machines.md").read_text()

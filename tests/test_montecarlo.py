@@ -56,9 +56,9 @@ def test_an_episode_depends_only_on_its_own_seed(setup, local_run):
 def test_chunks_that_finish_out_of_order_are_folded_in_episode_order(setup, monkeypatch, local_run):
     real = runner._local
 
-    def reversed_local(setups, tasks, jobs, done, machines):
+    def reversed_local(setups, tasks, jobs, done, machines, engine):
         finished = []
-        real(setups, tasks, jobs, lambda t, s: finished.append((t, s)), machines)
+        real(setups, tasks, jobs, lambda t, s: finished.append((t, s)), machines, engine)
         for t, s in reversed(finished):
             done(t, s)
 

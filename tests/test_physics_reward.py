@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fggrl.batch.engine import run_episode as batch_episode
+from reference import run_episode as batch_episode
 from fggrl.cli import main
 from fggrl.episode import Setup
 from fggrl.learning import reward_stood_five

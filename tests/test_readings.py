@@ -25,7 +25,7 @@ def test_an_unknown_reading_value_names_the_key():
 
 
 def test_a_five_legged_reading_leaves_the_six_legged_epochs_alone():
-    from fggrl.batch.engine import run_episode
+    from reference import run_episode
 
     base = run_episode(setup_with(), 7, steps=400)
     five_only = run_episode(setup_with({"learning.readings.memorized_states_five": "transition-targets",

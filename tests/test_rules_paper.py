@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from fggrl.batch.engine import run_episode
+from reference import run_episode
 from fggrl.batch.overrides import setup_with
 from fggrl.learning import INITIAL, Selector, UtilityTable, eq3_weights, p_u, reward_eq1, reward_eq5
 from fggrl.model.state import encode

@@ -12,13 +12,13 @@ import pytest
 from fggrl.audit.check import check_contents
 from fggrl.audit.replay import replay_contents
 from fggrl.backends.serial import SerialBackend
-from fggrl.batch.engine import run_episode as batch_episode
+from reference import run_episode as batch_episode
 from fggrl.episode import Setup
 from fggrl.hardware.virtual import VirtualRobotServer, VirtualSSC32
 from fggrl.log.reader import read_log
 from fggrl.runtime.recorder import Recorder, open_log, run_event
 from fggrl.runtime.runner import run_episode
-from fggrl.runtime.supervisor import load_machines
+from fggrl.runtime.models import load_machines
 
 FIVE = """name = "five-short"
 robot = "ea308.toml"

@@ -170,7 +170,7 @@ PATHS = {  # name: (make the path, what the line says)
 def _loaders():
     from fggrl.batch.sweep import load_sweep
     from fggrl.hardware import load_hardware
-    from fggrl.runtime.machines import load_machine
+    from fggrl.runtime.models import load_machine
     from fggrl.specs.experiment import load_experiment
     from fggrl.specs.robot import load_robot
 

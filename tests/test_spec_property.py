@@ -19,7 +19,7 @@ def _loaders():
     from fggrl.batch.sweep import load_sweep
     from fggrl.hardware import load_hardware
     from fggrl.physics.spec import load_physics
-    from fggrl.runtime.machines import load_machine
+    from fggrl.runtime.models import load_machine
     from fggrl.specs.experiment import load_experiment
     from fggrl.specs.learning import load_learning
     from fggrl.specs.robot import load_robot

@@ -22,7 +22,7 @@ from fggrl.model.geometry import state_margin
 from fggrl.model.state import RETURN
 from fggrl.runtime.recorder import Recorder, open_log, run_event
 from fggrl.runtime.runner import run_episode
-from fggrl.runtime.supervisor import load_machines
+from fggrl.runtime.models import load_machines
 from fggrl.view import scene_builder
 from fggrl.view.frames import from_paper_table
 from fggrl.view.scene import SUPPORTING

@@ -1,8 +1,7 @@
 """FGGRL (the paper's learner) as a benchmark agent, through one adapter.
 
-``fggrl_episode`` is the only place the benchmark and the fault table run FGGRL: today the batch
-engine's public episode API, ``fggrl.batch.engine.run_episode(setup, seed, episode)``; a compiled
-kernel with the same API can take its place here. ``task_setup`` poses a benchmark task as a
+``fggrl_episode`` is the only place the benchmark and the fault table run FGGRL: the shipped machines
+on the compiled interpreter (fggrl.kernel.run.KernelSetup), one kernel layout per setup and process. ``task_setup`` poses a benchmark task as a
 one-epoch experiment (section 6's epochs, with another length), so FGGRL walks exactly what the
 environments pose.
 
@@ -11,7 +10,8 @@ state generation outputting only states good at the speed (section 3.2, Step 4: 
 rule of neighbourhood). Under ``"legal"`` it is an ablation of section 3.2 (``EveryLegalSuccessor``):
 free state generation draws uniformly among every legal successor at the speed, and the memorized
 states it may recall on six legs are any legal successor too; the rest of FGGRL (utilities, p_u,
-falls, Steps 1-6 of section 5) is unchanged.
+falls, Steps 1-6 of section 5) is unchanged. The kernel runs it as ``every_legal``
+(fggrl.kernel.rules._fsg_every_legal); tests/reference.py holds its readable form.
 """
 
 from __future__ import annotations
@@ -22,40 +22,10 @@ import numpy as np
 
 from fggrl.agents.metrics import Step
 from fggrl.episode import Setup, StepRecord
-from fggrl.learning import Selector
 from fggrl.model.state import RETURN
 from fggrl.specs.experiment import Epoch
 
 ACTION_SETS = ("legal", "good")  # as the environments' masks (fggrl.gym.envs.MASKS)
-
-
-class _LegalSets:
-    """Successor sets that ignore ``good_only``: every legal successor at v."""
-
-    def __init__(self, succ):
-        self._succ = succ
-
-    def get(self, state: int, v: int, good_only: bool) -> frozenset[int]:
-        return self._succ.get(state, v, False)
-
-
-class EveryLegalSuccessor(Selector):
-    """Section 3.2 ablated: free state generation is a uniform draw among every legal successor at v
-    (one uniform of the episode's stream), not Steps 1-4's good states (module doc)."""
-
-    def __init__(self, *args, **kw):
-        super().__init__(*args, **kw)
-        self.succ = _LegalSets(self.succ)
-        self._ordered: dict[tuple[int, int], tuple[int, ...]] = {}
-
-    def _fsg(self, p: int, v: int) -> int:
-        cands = self._ordered.get((p, v))
-        if cands is None:
-            cands = self._ordered[(p, v)] = tuple(sorted(self.succ.get(p, v, False)))
-        q = cands[min(int(self.uniform() * len(cands)), len(cands) - 1)]
-        if self.trace is not None:
-            self._note(q, "fsg", True, f"drawn among {len(cands)} legal successors")
-        return q
 
 
 class _HeldLegTables:
@@ -87,8 +57,6 @@ def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
     ``action_set``: "good" (the paper's FGGRL) or "legal" (the ablation of section 3.2, module doc)."""
     if action_set not in ACTION_SETS:
         raise ValueError(f"action set {action_set!r} (expected one of: {', '.join(ACTION_SETS)})")
-    from fggrl.batch.engine import run_episode
-
     if held != RETURN:
         legs = {leg for e in setup.experiment.epochs for leg in e.deficient_legs}
         if len(legs) != 1:
@@ -99,7 +67,24 @@ def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
             tables = _HELD[key] = _HeldLegTables(setup.tables, key[1], held)
         setup = Setup(setup.robot, setup.learning, setup.experiment, dict(setup.paths))
         setup.__dict__["tables"] = tables  # Setup.tables is a cached property: this is its value
-    return run_episode(setup, seed, episode, selector=Selector if action_set == "good" else EveryLegalSuccessor)
+    return _kernel(setup, held, action_set).records(seed, episode)
+
+
+_KERNELS: dict = {}  # per process: the kernel layout of each (setup, locked foot, action set)
+
+
+def _kernel(setup: Setup, held: int, action_set: str):
+    from fggrl.batch.runner import payload, payload_key
+    from fggrl.kernel.run import KernelSetup
+    from fggrl.runtime.models import compiled
+
+    key = (payload_key(payload(setup)), held, action_set)
+    ks = _KERNELS.get(key)
+    if ks is None:
+        if len(_KERNELS) >= 16:
+            _KERNELS.pop(next(iter(_KERNELS)))
+        ks = _KERNELS[key] = KernelSetup(setup, None, compiled(), every_legal=action_set == "legal")
+    return ks
 
 
 def task_setup(setup: Setup, speed: int, steps: int, deficient: int = 0) -> Setup:

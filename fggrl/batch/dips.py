@@ -1,5 +1,5 @@
-"""How epochs A, C and E fail (docs/reproduction.md, "How A, C and E fail"): over many episodes of the reference
-engine, where the last ten steps of A and C come from and which of them dip to 6 cm or below (section 6's
+"""How epochs A, C and E fail (docs/reproduction.md, "How A, C and E fail"): over many episodes on the compiled
+interpreter, where the last ten steps of A and C come from and which of them dip to 6 cm or below (section 6's
 criterion), and the five-legged cycles epoch E settles into, beside the paper's two (Fig. 4, section 7).
 
 Cycles are compared with the deficient leg left out and up to rotation (a cycle has no first state).
@@ -10,7 +10,6 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
-from fggrl.batch.engine import run_episode
 from fggrl.batch.summary import cycle_start
 from fggrl.episode import Setup, epoch_records, epoch_succeeded
 from fggrl.model.state import decode
@@ -56,12 +55,17 @@ class Dips:
                 "most_frequent": [[[list(s) for s in c], n] for c, n in self.cycles.most_common(3)]}
 
 
-def count_dips(setup: Setup, episodes: int, seed: int) -> Dips:
-    """The tallies of ``episodes`` episodes of run seed ``seed`` (episode i: SeedSequence(seed).spawn(N)[i])."""
+def count_dips(setup: Setup, episodes: int, seed: int, machines: tuple | None = None) -> Dips:
+    """The tallies of ``episodes`` episodes of run seed ``seed`` (episode i: SeedSequence(seed).spawn(N)[i]),
+    walked by ``machines`` (leg, supervisor; None: the shipped ones)."""
+    from fggrl.kernel.run import KernelSetup
+    from fggrl.runtime.models import compiled
+
+    kernel = KernelSetup(setup, None, compiled(machines))
     epochs = {e.name: e for e in setup.experiment.epochs}
     out = Dips(episodes, seed, setup.paths.get("learning", ""))
     for i, s in enumerate(episode_seeds(seed, episodes)):
-        records = run_episode(setup, s, i)
+        records = kernel.records(s, i)
         for k in "AC":
             epoch = epochs[k]
             tail = epoch_records(records, epoch)[-WINDOW:]

@@ -113,12 +113,12 @@ class MonteCarlo:
 
 def run_montecarlo(setup: Setup, episodes: int, seed: int, jobs: int = 1, executor: str = "local",
                    scheduler: str | None = None, progress: bool | None = None,
-                   machines: tuple | None = None) -> MonteCarlo:
-    """``episodes`` episodes of ``setup``; ``machines`` (leg, supervisor) other than the shipped ones
-    run on the event-driven runtime (fggrl.batch.runner)."""
+                   machines: tuple | None = None, engine: str = "compiled") -> MonteCarlo:
+    """``episodes`` episodes of ``setup`` walked by ``machines`` (leg, supervisor; None: the shipped ones)
+    on ``engine`` (fggrl.batch.runner.ENGINES)."""
     t0 = time.perf_counter()
     bar = runner.Progress(episodes, enabled=progress) if progress is not False else None
-    tally = runner.run([setup], episodes, seed, jobs, executor, scheduler, bar, machines)[0]
+    tally = runner.run([setup], episodes, seed, jobs, executor, scheduler, bar, machines, engine=engine)[0]
     return MonteCarlo(setup, episodes, seed, tally, time.perf_counter() - t0, jobs, executor)
 
 

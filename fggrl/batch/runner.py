@@ -4,9 +4,9 @@ Episode i of a run with seed S always uses ``fggrl.rng.episode_seeds(S, N)[i]``,
 are the same whatever the number of processes and whatever the executor. Episodes travel in
 chunks; a worker builds the tables of a setup once and keeps them for the chunks that follow.
 
-An episode runs on the compiled kernel (fggrl.kernel) when the machines are the ones it implements
-(the shipped ones, or ``machines=None``); other machines run on the event-driven runtime, without a
-log: the same summaries, one to two orders of magnitude slower.
+An episode runs its machines (the shipped ones when ``machines=None``) on one of two engines: the
+compiled interpreter (fggrl.kernel, the default) or the event-driven runtime (fggrl.runtime, without a
+log; the reference, two to three orders of magnitude slower). Both give the same summaries.
 
 Every pool of local processes in fggrl is a ``worker_pool``: its workers leave stop signals to the
 command (fggrl.signals), and when the command stops (a signal, an error) they are ended with it, never
@@ -37,6 +37,7 @@ from fggrl.rng import episode_seed
 from fggrl.signals import STOP_SIGNALS, Terminated, note_arrival
 
 EXECUTORS = ("local", "dask")
+ENGINES = ("compiled", "runtime")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
 IN_FLIGHT = 4  # chunks submitted ahead per worker
 END_WAIT = 2.0  # seconds a stopped pool's worker has to end on SIGTERM before it is killed
@@ -176,11 +177,11 @@ class Task:
         return tuple(episode_seed(self.run_seed, i) for i in range(self.start, self.start + self.count))
 
 
-def payload(setup: Setup, machines: tuple | None = None) -> tuple:
-    """What a worker needs to rebuild ``setup`` (its tables are rebuilt there, never shipped) and, for
-    the runtime, the machines as (where, text) pairs (None: the kernel)."""
+def payload(setup: Setup, machines: tuple | None = None, engine: str = "compiled") -> tuple:
+    """What a worker needs to rebuild ``setup`` (its tables are rebuilt there, never shipped), its machines
+    as (where, text) pairs (None: the shipped ones) and the engine that runs them."""
     texts = None if machines is None else tuple((m.path, m.text) for m in machines)
-    return setup.robot, setup.learning, setup.experiment, dict(setup.paths), texts
+    return setup.robot, setup.learning, setup.experiment, dict(setup.paths), texts, engine
 
 
 def payload_key(p: tuple) -> str:
@@ -191,20 +192,27 @@ _SETUPS: dict[str, Callable] = {}  # per worker process: an episode function per
 KEPT_SETUPS = 4  # how many a worker keeps (a sweep's points come in order, so a few suffice)
 
 
-def _episode_function(p: tuple) -> Callable:
-    """``episode(seed, index) -> EpisodeSummary`` for the payload ``p``, on the kernel or the runtime."""
-    from fggrl.batch.summary import summarize
-
-    setup = Setup(*p[:4])
+def _machines_of(p: tuple) -> tuple | None:
     if p[4] is None:
-        from fggrl.kernel.run import KernelSetup
+        return None
+    from fggrl.runtime.models import machine_from_text
 
-        return KernelSetup(setup).summary
-    from fggrl.runtime.machines import machine_from_text
+    return tuple(machine_from_text(text, where) for where, text in p[4])
+
+
+def _episode_function(p: tuple) -> Callable:
+    """``episode(seed, index) -> EpisodeSummary`` for the payload ``p``, on its engine."""
+    setup, machines = Setup(*p[:4]), _machines_of(p)
+    if p[5] == "compiled":
+        from fggrl.kernel.run import KernelSetup
+        from fggrl.runtime.models import compiled
+
+        return KernelSetup(setup, None, compiled(machines)).summary
+    from fggrl.batch.summary import summarize
+    from fggrl.runtime.models import load_machines
     from fggrl.runtime.runner import run_episode
 
-    (leg_where, leg_text), (sup_where, sup_text) = p[4]
-    machines = (machine_from_text(leg_text, leg_where), machine_from_text(sup_text, sup_where))
+    machines = machines or load_machines()
     return lambda seed, i: summarize(run_episode(setup, seed, episode=i, machines=machines), setup, i)
 
 
@@ -230,22 +238,6 @@ def run_chunk(key: str, p: tuple, start: int, seeds) -> list:
     finally:
         if enabled:
             gc.enable()
-
-
-def study_machines(machines: tuple | None) -> tuple | None:
-    """The machines a study must run on the runtime: None when the kernel implements ``machines``;
-    otherwise ``machines``, after one line on stderr that says why the study is slower."""
-    if machines is None:
-        return None
-    from fggrl.kernel.machines import why_not_kernel
-
-    why = why_not_kernel(*machines)
-    if why is None:
-        return None
-    sys.stderr.write(f"fggrl: {why}: the study runs on the event-driven runtime (no log), "
-                     "one to two orders of magnitude slower than the compiled kernel\n")
-    sys.stderr.flush()
-    return machines
 
 
 def usable_cpus() -> int:
@@ -291,8 +283,8 @@ class Progress:
             sys.stderr.flush()
 
 
-def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable, machines) -> None:
-    payloads = [payload(s, machines) for s in setups]
+def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable, machines, engine: str) -> None:
+    payloads = [payload(s, machines, engine) for s in setups]
     keys = [payload_key(p) for p in payloads]
     if jobs <= 1:
         for t in tasks:
@@ -302,10 +294,11 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
 
     # fork is fastest (the workers inherit the imports); never fork a process that runs threads
     method = "fork" if hasattr(os, "fork") and threading.active_count() == 1 else "spawn"
-    if machines is None:  # compile (or load) the kernel once here: forked workers inherit it, spawned ones
+    if engine == "compiled":  # compile (or load) the kernel once here: forked workers inherit it, spawned ones
         from fggrl.kernel.run import load_compiled  # find it in the cache
+        from fggrl.runtime.models import compiled
 
-        load_compiled(setups[0])
+        load_compiled(setups[0], compiled(machines))
         if method == "fork":  # and the first setups' episode functions, tables built, ready to run
             for key, p in list(zip(keys, payloads))[:KEPT_SETUPS]:
                 _prepared(key, p)
@@ -320,7 +313,8 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
                     done(running.pop(f), f.result())
 
 
-def _dask(setups: list[Setup], tasks: Iterator[Task], scheduler: str | None, done: Callable, machines) -> None:
+def _dask(setups: list[Setup], tasks: Iterator[Task], scheduler: str | None, done: Callable, machines,
+          engine: str) -> None:
     try:
         from distributed import Client
     except ImportError:
@@ -343,7 +337,7 @@ def _dask(setups: list[Setup], tasks: Iterator[Task], scheduler: str | None, don
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UsageError(f"cannot reach the Dask scheduler at {scheduler}: {reason}") from None
     try:
-        plain = [payload(s, machines) for s in setups]
+        plain = [payload(s, machines, engine) for s in setups]
         keys = [payload_key(p) for p in plain]
         payloads = [client.scatter(p, broadcast=True) for p in plain]
         queue: deque = deque()
@@ -360,11 +354,11 @@ def _dask(setups: list[Setup], tasks: Iterator[Task], scheduler: str | None, don
 
 def run(setups: list[Setup], episodes: int, seed: int, jobs: int = 1, executor: str = "local",
         scheduler: str | None = None, progress: Progress | None = None, machines: tuple | None = None,
-        point_done: Callable[[int, Tally], None] | None = None) -> list[Tally]:
+        point_done: Callable[[int, Tally], None] | None = None, engine: str = "compiled") -> list[Tally]:
     """``episodes`` episodes of each setup, each summarised and folded into the setup's Tally in
     episode order (whatever order the chunks finish in): one Tally per setup.
 
-    ``machines`` (leg, supervisor) other than those the kernel implements run on the runtime;
+    ``machines`` (leg, supervisor; None: the shipped ones) run on ``engine`` (ENGINES);
     ``point_done(i, tally)`` is called as soon as every episode of setup i is in."""
     if executor not in EXECUTORS:
         raise UsageError(f"unknown executor {executor!r} (expected one of: {', '.join(EXECUTORS)})")
@@ -372,9 +366,10 @@ def run(setups: list[Setup], episodes: int, seed: int, jobs: int = 1, executor: 
         raise UsageError(f"--episodes must be at least 1, got {episodes}")
     if jobs < 1:
         raise UsageError(f"--jobs must be at least 1, got {jobs}")
+    if engine not in ENGINES:
+        raise UsageError(f"unknown engine {engine!r} (expected one of: {', '.join(ENGINES)})")
     if executor == "local":
         jobs = cap_jobs(jobs)
-    machines = study_machines(machines)
     tallies = [Tally.of(s) for s in setups]
     waiting: list[dict[int, list]] = [{} for _ in setups]  # chunks that finished before an earlier one
 
@@ -392,9 +387,9 @@ def run(setups: list[Setup], episodes: int, seed: int, jobs: int = 1, executor: 
     tasks = tasks_for(len(setups), episodes, seed, jobs)
     try:
         if executor == "local":
-            _local(setups, tasks, jobs, done, machines)
+            _local(setups, tasks, jobs, done, machines, engine)
         else:
-            _dask(setups, tasks, scheduler, done, machines)
+            _dask(setups, tasks, scheduler, done, machines, engine)
     finally:
         if progress is not None:
             progress.close()

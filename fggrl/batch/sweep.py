@@ -131,7 +131,7 @@ def load_sweep(path: str | Path) -> Sweep:
 def run_sweep(sweep: Sweep, episodes: int | None = None, jobs: int = 1, executor: str = "local",
               scheduler: str | None = None, seed: int | None = None,
               progress: bool | None = None, machines: tuple | None = None,
-              row_done: Callable[[dict], None] | None = None) -> list[MonteCarlo]:
+              row_done: Callable[[dict], None] | None = None, engine: str = "compiled") -> list[MonteCarlo]:
     """Every point's Monte Carlo run; ``row_done(row)`` gets each point's row as soon as it is done."""
     n = episodes or sweep.episodes
     s = sweep.seed if seed is None else seed
@@ -144,7 +144,7 @@ def run_sweep(sweep: Sweep, episodes: int | None = None, jobs: int = 1, executor
                                                       time.perf_counter() - t0, jobs, executor)))
 
     results = runner.run([p.setup for p in sweep.points], n, s, jobs, executor, scheduler, bar, machines,
-                         point_done)
+                         point_done, engine)
     seconds = time.perf_counter() - t0
     return [MonteCarlo(p.setup, n, s, r, seconds, jobs, executor) for p, r in zip(sweep.points, results)]
 

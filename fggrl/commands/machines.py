@@ -19,7 +19,7 @@ def add_parsers(sub) -> None:
 
 
 def run_show(args) -> int:
-    from fggrl.runtime.machines import load_machine
+    from fggrl.runtime.models import load_machine
     from fggrl.runtime.render import FORMATS
     from fggrl.specs.paths import machine_files
 

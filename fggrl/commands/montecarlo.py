@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fggrl import arguments as A
+from fggrl.batch.runner import ENGINES
 from fggrl.commands import DEFAULT_SEED
 
 
@@ -20,8 +21,11 @@ def add_parsers(sub) -> None:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a spec value by dotted key, e.g. learning.readings.p_u=max (repeatable)")
     p.add_argument("--machines", metavar="DIR",
-                   help="folder with leg.toml and supervisor.toml (default: machines/); others than the shipped "
-                        "ones run on the event-driven runtime, slower")
+                   help="folder with leg.toml and supervisor.toml (default: the shipped machines/); any machine "
+                        "that loads runs compiled")
+    p.add_argument("--engine", choices=ENGINES, default="compiled",
+                   help="compiled: the machine interpreter (default); runtime: the event-driven machines of "
+                        "`fggrl run`, the reference, about 1000x slower; both give the same figures")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
                    help="local processes, or a Dask cluster (pip install 'fggrl[cluster]'; default: local)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (with --executor dask)")
@@ -59,11 +63,11 @@ def load_setup(args):
         raise UsageError(f"--set: {exc}") from None
 
 
-def study_machines(args):
+def given_machines(args):
     """The machines of ``--machines DIR``, or None (the shipped ones)."""
     if not args.machines:
         return None
-    from fggrl.runtime.supervisor import load_machine_folder
+    from fggrl.runtime.models import load_machine_folder
 
     return load_machine_folder(args.machines)
 
@@ -99,7 +103,7 @@ def run(args) -> int:
     out = output_folder(args.plots, "--plots") if args.plots else None  # before the run, not after
     jobs = job_count(args.jobs, args.executor)
     mc = run_montecarlo(setup, args.episodes, args.seed, jobs, args.executor, args.scheduler,
-                        machines=study_machines(args))
+                        machines=given_machines(args), engine=args.engine)
     print(json.dumps(mc.to_json(), indent=2) if args.json else format_report(mc))
     if out is not None:
         from fggrl.batch import plots

@@ -143,7 +143,7 @@ def _run(args, stops) -> int:
     from fggrl.runtime.recorder import Recorder, open_log, run_event
     from fggrl.runtime.runner import run_episode
     from fggrl.runtime.summary import format_summary, summarize
-    from fggrl.runtime.supervisor import load_machines
+    from fggrl.runtime.models import load_machines
     from fggrl.specs.paths import machine_files
 
     if args.dry_run and args.backend != "serial":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fggrl import arguments as A
+from fggrl.batch.runner import ENGINES
 
 
 def add_parsers(sub) -> None:
@@ -14,8 +15,11 @@ def add_parsers(sub) -> None:
     p.add_argument("--jobs", "-j", type=A.jobs, default=None, help="worker processes (default and most: the CPUs this process may use)")
     p.add_argument("--out", metavar="DIR", help="where sweep.csv and sweep.png go (default: logs/sweeps/NAME)")
     p.add_argument("--machines", metavar="DIR",
-                   help="folder with leg.toml and supervisor.toml (default: machines/); others than the shipped "
-                        "ones run on the event-driven runtime, slower")
+                   help="folder with leg.toml and supervisor.toml (default: the shipped machines/); any machine "
+                        "that loads runs compiled")
+    p.add_argument("--engine", choices=ENGINES, default="compiled",
+                   help="compiled: the machine interpreter (default); runtime: the event-driven machines of "
+                        "`fggrl run`, the reference, about 1000x slower; both give the same figures")
     p.add_argument("--executor", choices=("local", "dask"), default="local",
                    help="local processes, or a Dask cluster (pip install 'fggrl[cluster]'; default: local)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (with --executor dask)")
@@ -25,15 +29,15 @@ def add_parsers(sub) -> None:
 def run(args) -> int:
     from fggrl.batch import plots
     from fggrl.batch.sweep import RowFile, format_table, load_sweep, rows, run_sweep, write_csv
-    from fggrl.commands.montecarlo import job_count, study_machines
+    from fggrl.commands.montecarlo import given_machines, job_count
     from fggrl.specs.paths import LOGS_DIR, output_folder
 
     sweep = load_sweep(args.sweep)
-    machines = study_machines(args)
+    machines = given_machines(args)
     out = output_folder(args.out if args.out else LOGS_DIR / "sweeps" / sweep.name, "--out")  # before the run
     jobs = job_count(args.jobs, args.executor)
     results = run_sweep(sweep, args.episodes, jobs, args.executor, args.scheduler, args.seed,
-                        machines=machines, row_done=RowFile(out / "rows.jsonl"))
+                        machines=machines, row_done=RowFile(out / "rows.jsonl"), engine=args.engine)
     table = rows(sweep, results)
     names = results[0].names
     write_csv(table, out / "sweep.csv")

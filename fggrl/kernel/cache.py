@@ -6,7 +6,7 @@ import os
 import sys
 from pathlib import Path
 
-SOURCES = tuple(Path(__file__).with_name(n) for n in ("episode.py", "judge.py"))  # numba recompiles when they change
+SOURCES = tuple(Path(__file__).with_name(n) for n in ("rules.py", "interpreter.py", "judge.py"))  # numba recompiles when they change
 
 
 def cache_dir() -> Path:

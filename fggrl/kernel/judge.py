@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from fggrl.kernel.episode import R_ATTEMPTS, R_FALLS, R_FIVE, R_NEXT, R_SOURCE, R_STATE, SRC_RESET
+from fggrl.kernel.rules import R_ATTEMPTS, R_FALLS, R_FIVE, R_NEXT, R_SOURCE, R_STATE, SRC_RESET
 
 # C: int64[criteria, 5], one row per epoch with a success criterion
 C_FIRST, C_LAST, C_KIND, C_LAST_STEPS, C_MODE = range(5)

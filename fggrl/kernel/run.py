@@ -1,9 +1,11 @@
-"""Episodes on the compiled kernel: a setup as flat arrays, and the records back as StepRecords.
+"""Episodes on the compiled kernel: a setup and its machines as flat arrays, the records back as StepRecords.
 
-``KernelSetup(setup)`` lays a setup out once (the model's tables from fggrl.model.tables, the
-constants and readings of the learning spec as codes). ``records(seed, episode)`` runs an episode and
-gives the same StepRecords as fggrl.batch.engine.run_episode; ``summary(seed, episode)`` judges it on
-the compiled judge (fggrl.kernel.judge) and gives the EpisodeSummary a study keeps, with no records.
+``KernelSetup(setup, steps, machines)`` lays a setup out once (the model's tables from
+fggrl.model.tables, the constants and readings of the learning spec as codes) beside its compiled
+machines (fggrl.runtime.compile). ``records(seed, episode)`` runs an episode on the machine
+interpreter (fggrl.kernel.interpreter) and gives the StepRecords the event-driven runtime gives;
+``summary(seed, episode)`` judges it on the compiled judge (fggrl.kernel.judge) and gives the
+EpisodeSummary a study keeps, with no records.
 """
 
 from __future__ import annotations
@@ -30,8 +32,11 @@ from fggrl.specs.learning import (PU, Draw, Evaporation, FiveLeggedReward, FiveL
                                   FiveLeggedSuccess, HistoryAtReset, MemorizedStates, NegativeRewardScale, Order,
                                   StateWeight, SuccessMargin)
 
-from fggrl.kernel import episode as k  # noqa: E402
+from fggrl.errors import MachineLivelock, MachineStuck, MoveRefused  # noqa: E402
+from fggrl.kernel import codes as c  # noqa: E402
+from fggrl.kernel import interpreter  # noqa: E402
 from fggrl.kernel import judge as j  # noqa: E402
+from fggrl.kernel import rules as k  # noqa: E402
 
 
 def _codes(kind: type[Enum], codes: dict) -> dict:
@@ -70,10 +75,14 @@ def _criterion(epoch, readings) -> tuple[int, ...]:
 
 
 class KernelSetup:
-    """One setup as the kernel's arrays (built once per setup and process)."""
+    """One setup and its machines as the kernel's arrays (built once per setup and process); ``machines``
+    is a leg machine and a supervisor compiled by fggrl.runtime.compile (CompiledMachines).
 
-    def __init__(self, setup: Setup, steps: int | None = None):
-        self.setup = setup
+    ``every_legal``: the ablation of section 3.2 that fggrl.agents.fggrl_agent names ``"legal"`` (free
+    state generation draws among every legal successor; any legal successor may be recalled)."""
+
+    def __init__(self, setup: Setup, steps: int | None, machines, every_legal: bool = False):
+        self.setup, self.machines = setup, machines
         tables, L, robot, exp = setup.tables, setup.learning, setup.robot, setup.experiment
         r = L.readings
         rule = robot.landing_rule
@@ -82,6 +91,8 @@ class KernelSetup:
         self.good = np.zeros((max(SPEEDS) + 1, N_STATES), dtype=np.uint8)
         for v in SPEEDS:
             self.good[v] = np.frombuffer(tables.good_lookup[v], dtype=np.uint8)
+        self.good_sel = np.ones_like(self.good) if every_legal else self.good  # candidates allowed on six legs
+        self.leg_moves = machines.leg_moves(rule)
         self.digits = np.ascontiguousarray(DIGITS, dtype=np.int64)
         self.legopt = np.zeros((max(SPEEDS) + 1, 6, 6), dtype=np.uint8)
         self.targets = np.zeros((max(SPEEDS) + 1, 5), dtype=np.int64)
@@ -101,7 +112,7 @@ class KernelSetup:
         self.epoch_margins = np.stack([tables.margins_with_deficient(e.deficient_legs)[0] for e in exp.epochs])
         self.epoch_names = [e.name for e in exp.epochs]
         self.weights = np.array(eq3_weights(L), dtype=np.float64)
-        pf = np.zeros(16)
+        pf = np.zeros(k.N_PF)
         pf[[k.F_INITIAL, k.F_EVAPORATION, k.F_MIN_TRANSITION, k.F_MIN_STATE_SUM, k.F_MIN_U, k.F_MAX_U]] = (
             L.initial, L.evaporation, L.min_transition, L.min_state_sum, L.min_utility, L.max_utility)
         pf[[k.F_SLOWDOWN, k.F_STABLE, k.F_GIVE_UP, k.F_MSP, k.F_MSP5, k.F_RESTORE]] = (
@@ -110,7 +121,7 @@ class KernelSetup:
         pf[k.F_NOMINAL], pf[k.F_MIN_MARGIN] = robot.nominal_margin_cm, robot.min_margin_cm - EPS
         pf[k.F_ROBOT_MIN_MARGIN], pf[k.F_BLEND_WEIGHT] = robot.min_margin_cm, L.blend_weight
         self.pf = pf
-        pi = np.zeros(21, dtype=np.int64)
+        pi = np.zeros(k.N_PI, dtype=np.int64)
         pi[k.I_HISTORY], pi[k.I_ATTEMPTS], pi[k.I_FIVE_SPEED] = L.history, L.attempts, L.five_speed
         pi[k.I_EVAP], pi[k.I_EVAP_BEFORE] = EVAPORATION[r.evaporation], BEFORE[r.evaporation_order]
         pi[k.I_INIT_BEFORE], pi[k.I_NEG_SCALE] = BEFORE[r.new_transition_init], SCALE[r.negative_reward_scale]
@@ -122,11 +133,12 @@ class KernelSetup:
         pi[k.I_FROM_INITIAL], pi[k.I_FALL_REWARD] = FROM_INITIAL[r.five_legged_start], bool(r.fall_distributes_reward)
         pi[k.I_CLEAR_AT_RESET], pi[k.I_N_STEPS], pi[k.I_INITIAL] = CLEAR[r.history_at_reset], n_steps, INITIAL
         pi[k.I_BLENDED] = BLENDED[r.five_legged_reward]
+        pi[k.I_EVERY_LEGAL], pi[k.I_MAX_EVENTS] = bool(every_legal), machines.supervisor.max_events
         self.pi = pi
         self.criteria = np.array([_criterion(e, r) for e in exp.criteria], dtype=np.int64).reshape(-1, j.C_MODE + 1)
         self.criteria_margin = np.array([e.success.margin_cm or 0.0 for e in exp.criteria], dtype=np.float64)
         self._criteria = [(e.name, e.success.kind == "margin-above") for e in exp.criteria]  # (name, by margin)
-        self._capacity, self._history = n_steps + 2, L.history
+        self._capacity, self._history = n_steps + 2, L.history  # one record a step, as the shipped machines
         self._local = threading.local()  # one workspace per thread (a Dask worker runs chunks in threads)
 
     @property
@@ -140,20 +152,43 @@ class KernelSetup:
         """Episode ``seed`` into the workspace's record arrays: (number of records, ints, floats)."""
         if not isinstance(seed, np.random.SeedSequence):
             seed = np.random.SeedSequence(seed)
-        rng = np.random.Generator(np.random.PCG64(seed))
-        w = self.work
         global _COMPILED
         warm = _COMPILED or _announce()
-        n = k.run_episode(rng, self.epochs, self.epoch_margins, self.six_margin, self.good, self.digits, self.legopt,
-                          self.targets, self.ntargets, self.lift, self.violates, self.weights, self.pf, self.pi,
-                          w.S, w.T, w.TU, w.FREE, w.META, w.MARK, w.HIST, w.BUF_W, w.BUF_Q, w.SCRATCH, w.R, w.RF)
+        while True:
+            rng = np.random.Generator(np.random.PCG64(seed))
+            w = self.work
+            n = interpreter.run_episode(rng, *self.machines.supervisor.arrays, self.leg_moves, self.epochs,
+                                        self.epoch_margins, self.six_margin, self.good, self.good_sel, self.digits,
+                                        self.legopt, self.targets, self.ntargets, self.lift, self.violates,
+                                        self.weights, self.pf, self.pi, w.S, w.T, w.TU, w.FREE, w.META, w.MARK,
+                                        w.HIST, w.BUF_W, w.BUF_Q, w.SCRATCH, w.R, w.RF, w.CTX, w.LEGSTATE, w.ERR)
+            if n >= 0 or w.ERR[c.X_CODE] != c.E_FULL:
+                break
+            self._capacity *= 2  # a machine that records more than a step per step: again, with room
+            self._local.work = None
         if not _COMPILED:
             _COMPILED = True
             if not warm:
                 cache.mark_warm(_WHERE)
-        if n == k.NOT_GOOD:
-            raise NotGood("free state generation needs a state good at v=1")
+        if n < 0:
+            raise self._error(w.ERR)
         return n, w.R, w.RF
+
+    def _error(self, err: np.ndarray) -> Exception:
+        """The exception the event-driven runtime raises where the interpreter stopped (ERR)."""
+        sup = self.machines.supervisor
+        code, leaf, trigger, step = (int(err[x]) for x in (c.X_CODE, c.X_LEAF, c.X_TRIGGER, c.X_STEP))
+        if code == c.E_STUCK:
+            return MachineStuck.at(sup.path, sup.triggers[trigger], sup.leaves[leaf], step)
+        if code == c.E_LIVELOCK:
+            return MachineLivelock.at(sup.path, step, sup.max_events, sup.leaves[leaf], sup.triggers[trigger])
+        if code == c.E_NOT_GOOD:
+            return NotGood(f"free state generation needs a state good at v={int(err[c.X_V])}")
+        if code == c.E_MOVE_REFUSED:
+            v = int(err[c.X_V])
+            return MoveRefused.at(int(err[c.X_LEG]), c.LEG_MOVES[int(err[c.X_MOVE])], int(err[c.X_FROM]),
+                                  int(err[c.X_TO]), None if v < 0 else v)
+        raise AssertionError(f"the interpreter stopped with code {code}")
 
     def records(self, seed, episode: int = 0) -> list[StepRecord]:
         """The StepRecords of one episode, as fggrl.batch.engine.run_episode gives them."""
@@ -211,15 +246,18 @@ class Workspace:
         self.RF = np.zeros((capacity, 2))
         self.O = np.zeros((criteria, j.N_OUT), dtype=np.int64)  # the compiled judge's output
         self.OF = np.zeros(criteria)
+        self.CTX = np.zeros(c.N_CTX, dtype=np.int64)  # the interpreter's step context and leg states
+        self.LEGSTATE = np.zeros(LEGS, dtype=np.int64)
+        self.ERR = np.zeros(8, dtype=np.int64)  # where and why an episode stopped
 
 
 _COMPILED = False
 
 
-def load_compiled(setup: Setup) -> None:
+def load_compiled(setup: Setup, machines) -> None:
     """Have the compiled kernel in this process (before workers fork, so that they inherit it)."""
     if not _COMPILED:
-        KernelSetup(setup, steps=1).run(0)
+        KernelSetup(setup, 1, machines).run(0)
 
 
 def _announce() -> bool:

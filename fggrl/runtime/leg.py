@@ -9,15 +9,11 @@ from __future__ import annotations
 
 from typing import Callable
 
-from fggrl.errors import FggrlError
+from fggrl.errors import MoveRefused
 from fggrl.model.stepping import leg_move_name
 from fggrl.runtime.registry import Registry
 
 LEG = Registry("leg", "one leg: leg-states 0 (return) and 1..5 (support), moves of one iteration (section 2)")
-
-
-class MoveRefused(FggrlError):
-    """A commanded leg move that the leg machine's guards refuse: a bug in whoever commanded it."""
 
 
 @LEG.model_of
@@ -40,7 +36,7 @@ class Leg:
         except MachineError:
             ok = False
         if not ok:
-            raise MoveRefused(f"leg {self.number}: {name} {self.state} -> {target} at v={v} is not a legal move")
+            raise MoveRefused.at(self.number, name, self.state, target, v)
 
     # --- registry: guards
     @LEG.destination_guard
@@ -50,9 +46,10 @@ class Leg:
 
     @LEG.guard
     def speed_allows(self, ev) -> bool:
-        """The move is legal at the iteration's speed under the robot's landing rule (leg_move_name, section 1)."""
-        t = ev.transition
-        return leg_move_name(int(t.source), int(t.dest), ev.kwargs["v"], self.landing_rule) == ev.event.name
+        """The move is legal at the iteration's speed under the robot's landing rule (leg_move_name, section 1);
+        a placement has no speed, so no placement passes it."""
+        t, v = ev.transition, ev.kwargs["v"]
+        return v is not None and leg_move_name(int(t.source), int(t.dest), v, self.landing_rule) == ev.event.name
 
     # --- registry: actions
     @LEG.action

@@ -30,8 +30,8 @@ import itertools
 from collections import deque
 from types import SimpleNamespace
 
-from fggrl.runtime import machines  # the format (ANY, SEPARATOR); machines calls these checks
 from fggrl.errors import SpecError
+from fggrl.runtime.names import ANY, SEPARATOR
 
 # model -> (the external trigger that starts one step, the actions that record the step's StepRecord)
 STEP_RECORDED = {"supervisor": ("step", frozenset({"reward_six", "reward_five", "give_up"}))}
@@ -58,7 +58,7 @@ def leaves_under(spec) -> dict[str, list[str]]:
         out[state.name] = [state.name] if not state.children else [leaf for c in state.children for leaf in walk(c)]
         return out[state.name]
 
-    out[machines.ANY] = [leaf for s in spec.states for leaf in walk(s)]
+    out[ANY] = [leaf for s in spec.states for leaf in walk(s)]
     return out
 
 
@@ -128,9 +128,9 @@ class _Structure:
 
     def _no_way_out_but_everywhere(self) -> None:
         local: dict[str, set[str]] = {leaf: set() for leaf in self.leaves}
-        everywhere = sorted({t.trigger for t in self.spec.transitions if t.sources == (machines.ANY,)})
+        everywhere = sorted({t.trigger for t in self.spec.transitions if t.sources == (ANY,)})
         for t, s, d in self.spec.pairs():
-            if s != machines.ANY:
+            if s != ANY:
                 for leaf in self.under(s):
                     local[leaf].add(d)
         names = " or ".join(repr(n) for n in everywhere) or "nothing"
@@ -185,8 +185,8 @@ class _Structure:
 
     def _actions_into(self, t, dest: str) -> set[str]:
         """The actions a transition runs on its way into ``dest`` (its own, and dest's and its parents' on_enter)."""
-        parts = dest.split(machines.SEPARATOR)
-        entered = [self.by_name[machines.SEPARATOR.join(parts[:i])] for i in range(1, len(parts) + 1)]
+        parts = dest.split(SEPARATOR)
+        entered = [self.by_name[SEPARATOR.join(parts[:i])] for i in range(1, len(parts) + 1)]
         return set(t.before) | set(t.after) | {a for s in entered for a in s.on_enter}
 
     def _steps_are_recorded(self) -> None:

@@ -18,13 +18,14 @@ from functools import cache
 from pathlib import Path
 
 from fggrl.errors import SpecError
-from fggrl.runtime import machine_checks  # structural checks; it reads this module's ANY, SEPARATOR
+from fggrl.runtime import machine_checks  # structural checks
+from fggrl.runtime.names import ANY, SEPARATOR
 from fggrl.runtime.registry import ACTION, GUARD, Registry
 from fggrl.specs.paths import MACHINES_DIR, user_path
 from fggrl.specs.schema import Field, ListOf, load_text, read_text
 
-SEPARATOR = "."
-ANY = "*"
+DEFAULT_MAX_EVENTS = 1000
+MAX_EVENTS = 1_000_000
 _NAME = (str, int)
 _NAMES = (str, int, list)
 _CALLBACKS = Field(ListOf(str), required=False, default=[])
@@ -58,6 +59,10 @@ MACHINE_SCHEMA = {
         "external": Field(ListOf(str), required=False, default=[]),
         "final": Field(ListOf(_NAME), required=False, default=[]),
         "before_state_change": _CALLBACKS,
+        # a livelock bound: the events (an external trigger and the automatic ones it sets off) one step of
+        # the episode may fire before the machine waits again; past it both engines stop with one line
+        "max_events_per_step": Field(int, required=False, default=DEFAULT_MAX_EVENTS, minimum=1,
+                                     maximum=MAX_EVENTS, why="a bound on a machine that never waits again, not a budget"),
     }),
     "states": Field(ListOf(STATE_SCHEMA, min_len=1)),
     "transitions": Field(ListOf(TRANSITION_SCHEMA, min_len=1)),
@@ -107,6 +112,7 @@ class MachineSpec:
     path: str
     text: str
     registry: Registry = field(repr=False, default=None)
+    max_events_per_step: int = DEFAULT_MAX_EVENTS
     automatic: dict[str, str] = field(default_factory=dict)  # leaf state -> its automatic trigger
 
     @property
@@ -144,26 +150,25 @@ def machine_path(name_or_path) -> Path:
     return MACHINES_DIR / f"{p}.toml" if p.suffix == "" and p.parent == Path(".") else user_path(p)
 
 
-def load_machine(path, registry: Registry | None = None) -> MachineSpec:
-    """Read and validate a machine file; ``registry`` defaults to the one its ``machine.model`` names."""
+def load_machine(path, registry: Registry | dict[str, Registry]) -> MachineSpec:
+    """Read and validate a machine file against ``registry`` (or, given every model's, the one its
+    ``machine.model`` names: fggrl.runtime.models.load_machine)."""
     path = machine_path(path)
     text = read_text(path)
     data = load_text(text, path, MACHINE_SCHEMA)
     return _Checker(str(path), data, text, _registry(data, path, registry)).spec()
 
 
-def machine_from_text(text: str, where: str, registry: Registry | None = None) -> MachineSpec:
+def machine_from_text(text: str, where: str, registry: Registry | dict[str, Registry]) -> MachineSpec:
     """Like ``load_machine`` for a definition that is not a file (one stored in a log); ``where`` names it."""
     data = load_text(text, where, MACHINE_SCHEMA)
     return _Checker(where, data, text, _registry(data, where, registry)).spec()
 
 
-def _registry(data: dict, where, registry: Registry | None) -> Registry:
+def _registry(data: dict, where, registry: Registry | dict[str, Registry]) -> Registry:
     model = data["machine"]["model"]
-    if registry is None:
-        from fggrl.runtime.registry import registries
-
-        known = registries()
+    if isinstance(registry, dict):  # every model's registry (fggrl.runtime.models.registries)
+        known = registry
         if model not in known:
             raise SpecError(where, "machine.model", f"unknown model {model!r} (expected one of: "
                                                     f"{', '.join(sorted(known))})")
@@ -185,7 +190,8 @@ class _Checker:
         states = self._unique(tuple(self._state(s, f"states[{i}]", "") for i, s in enumerate(self.data["states"])))
         self._callbacks(m, ("before_state_change",), ACTION, "machine")
         spec = MachineSpec(m["name"], m["model"], m["doc"], "", tuple(m["external"]), (),
-                           tuple(m["before_state_change"]), states, (), self.path, self.text, self.registry)
+                           tuple(m["before_state_change"]), states, (), self.path, self.text, self.registry,
+                           m["max_events_per_step"])
         by_name = {s.name: s for s in spec.all_states()}
         self.by_name, self.leaves = by_name, set(spec.leaves())
         spec.initial = self._leaf(str(m["initial"]), "machine.initial")

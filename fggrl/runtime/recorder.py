@@ -103,7 +103,7 @@ def run_texts(setup, machines) -> dict[str, str]:
 def machines_from_metadata(metadata: dict[str, str], origin: str = "log"):
     """The leg and supervisor machines a log stores (``spec.machine.leg``, ``spec.machine.supervisor``)."""
     from fggrl.runtime.leg import LEG
-    from fggrl.runtime.machines import machine_from_text
+    from fggrl.runtime.models import machine_from_text
     from fggrl.runtime.supervisor import SUPERVISOR
 
     return tuple(machine_from_text(metadata[f"spec.machine.{r.model}"], f"{origin} spec.machine.{r.model}", r)

@@ -72,10 +72,3 @@ class Registry:
             return f"{name!r} is a registered {entry.kind}, not a {kind}"
         return None
 
-
-def registries() -> dict[str, Registry]:
-    """Every machine model's registry, by model name (imports the models)."""
-    from fggrl.runtime.leg import LEG
-    from fggrl.runtime.supervisor import SUPERVISOR
-
-    return {r.model: r for r in (LEG, SUPERVISOR)}

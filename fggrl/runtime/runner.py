@@ -26,6 +26,10 @@ def run_episode(setup: Setup, seed, *, backend: RobotBackend | None = None, reco
 
         backend = SimBackend(setup.tables, events=recorder)
     clock = recorder.at if recorder is not None else (lambda step: None)
+    if machines is None:
+        from fggrl.runtime.models import load_machines
+
+        machines = load_machines()
     sup = Supervisor(setup, backend, seed, episode=episode, emit=recorder, machines=machines)
     exp = setup.experiment
     n = steps or exp.total_steps

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from fggrl.backends.base import Iteration, RobotBackend
 from fggrl.episode import Setup, StepRecord
-from fggrl.errors import FggrlError
+from fggrl.errors import MachineLivelock, MachineStuck
 from fggrl.fsg import NotGood
 from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1, reward_eq5, reward_stood_five
 from fggrl.log import topics
@@ -24,16 +24,12 @@ from fggrl.model.state import RETURN, decode
 from fggrl.model.stepping import touchdown_of
 from fggrl.rng import uniforms_for
 from fggrl.runtime.leg import Leg
-from fggrl.runtime.machines import MachineSpec, build_machine, default_machines, load_machine
+from fggrl.runtime.machines import MachineSpec, build_machine
 from fggrl.runtime.registry import Registry
 from fggrl.specs.experiment import Epoch
 from fggrl.specs.learning import FiveLeggedStart
 
 SUPERVISOR = Registry("supervisor", "the robot: iteration cycle, speed command, five-legged cycle (sections 4-5)")
-
-
-class MachineStuck(FggrlError):
-    """No transition of the supervisor fits: the machine definition misses a case."""
 
 
 def _ignore(topic: str, message: dict) -> None:
@@ -70,7 +66,7 @@ class Supervisor:
     """Walks a backend through an episode; ``records`` holds the StepRecords so far, ``ctx`` the step."""
 
     def __init__(self, setup: Setup, backend: RobotBackend, seed, *, episode: int = 0, emit=None,
-                 machines: tuple[MachineSpec, MachineSpec] | None = None):
+                 machines: tuple[MachineSpec, MachineSpec]):
         tables, L = setup.tables, setup.learning
         self.setup, self.tables, self.L, self.backend, self.episode = setup, tables, L, backend, episode
         self.rule = setup.robot.landing_rule
@@ -83,7 +79,7 @@ class Supervisor:
         self._good = tables.good_lookup
         self._from_initial = L.readings.five_legged_start is FiveLeggedStart.FROM_INITIAL
         self._fall_reward = L.readings.fall_distributes_reward
-        leg_spec, self.spec = machines or load_machines()
+        leg_spec, self.spec = machines
         self.legs = [Leg(n, self.rule, self._leg_event) for n in range(1, 7)]
         self.leg_machine = build_machine(leg_spec, self.legs)
         self.machine = build_machine(self.spec, [self])
@@ -102,9 +98,14 @@ class Supervisor:
         """One step of the episode: runs the machine from ``ready`` until it waits in ``ready`` again."""
         self.ctx.step = step
         self._fire("step")
+        events, bound = 1, self.spec.max_events_per_step
         while not self.spec.waiting(self.state):
-            self._fire(self.spec.automatic[self.state])
-        return self.records[-1]
+            trigger = self.spec.automatic[self.state]
+            if events == bound:
+                raise MachineLivelock.at(self.spec.path, step, bound, self.state, trigger)
+            events += 1
+            self._fire(trigger)
+        return self.records[-1] if self.records else None
 
     def end(self) -> None:
         self._fire("finish")
@@ -113,9 +114,14 @@ class Supervisor:
         self._fire("halt", reason=reason)
 
     def _fire(self, trigger: str, **kwargs) -> None:
-        if not self.trigger(trigger, **kwargs):
-            raise MachineStuck(f"{self.spec.path}: no {trigger!r} transition from {self.state!r} fits "
-                               f"(step {self.ctx.step})")
+        from transitions import MachineError
+
+        try:
+            fired = self.trigger(trigger, **kwargs)
+        except MachineError:  # no transition of that trigger leaves this state at all
+            fired = False
+        if not fired:
+            raise MachineStuck.at(self.spec.path, trigger, self.state, self.ctx.step)
 
     # --- events ----------------------------------------------------------------------------------
 
@@ -356,25 +362,3 @@ class Supervisor:
         """Leave the robot in its safe stop."""
         self.backend.stop(ev.kwargs.get("reason", "end of the episode"))
 
-
-def load_machine_folder(folder) -> tuple[MachineSpec, MachineSpec]:
-    """The machines of a ``--machines`` folder (it holds leg.toml and supervisor.toml)."""
-    from pathlib import Path
-
-    from fggrl.errors import SpecError, UsageError
-    from fggrl.specs.paths import user_path
-
-    path = user_path(folder)
-    if not path.exists():
-        raise UsageError(f"--machines {folder}: no such folder")
-    if not path.is_dir():
-        raise SpecError(path, "", "is a file: --machines names a folder holding leg.toml and supervisor.toml")
-    return load_machines(path / "leg.toml", path / "supervisor.toml")
-
-
-def load_machines(leg=None, supervisor=None) -> tuple[MachineSpec, MachineSpec]:
-    """The leg and supervisor machine definitions (default: machines/leg.toml, machines/supervisor.toml)."""
-    from fggrl.runtime.leg import LEG
-
-    leg_path, sup_path = default_machines()
-    return load_machine(leg or leg_path, LEG), load_machine(supervisor or sup_path, SUPERVISOR)

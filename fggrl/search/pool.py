@@ -46,9 +46,10 @@ class EpisodePool:
         self._pool = None
         if self.jobs > 1:
             from fggrl.kernel.run import load_compiled
+            from fggrl.runtime.models import compiled
 
             if setup is not None:
-                load_compiled(setup)  # compile (or load) the kernel once, here: the workers find it
+                load_compiled(setup, compiled())  # compile (or load) the kernel once, here: the workers find it
             method = "fork" if hasattr(os, "fork") and threading.active_count() == 1 else "spawn"
             old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)  # no signal inside a half-made worker
             try:

@@ -1,10 +1,11 @@
-"""One FGGRL episode as a readable loop over the model and learning layers: the reference form of
-the episode flow (the section 4.3 slowdown, the first fall, section 5's Steps 1-6).
+"""The tests' readable reference (stumpy's habit: one fast production form, a naive one in the tests).
 
-The event-driven supervisor (fggrl.runtime) runs the same rules through its machines, and the
-compiled kernel (fggrl.kernel.episode) restates this loop for the studies; for the same seed all
-three give the same trajectory, step for step, drawing in the order of docs/kernel.md
-(tests/test_differential.py, tests/test_kernel_differential.py).
+``run_episode`` is one FGGRL episode of the shipped machines as a plain loop over the model and
+learning layers: the section 4.3 slowdown, the first fall, section 5's Steps 1-6. Production runs the
+machines instead, on the event-driven runtime (fggrl.runtime) or compiled (fggrl.kernel.interpreter);
+for the same seed all three give the same trajectory, drawing in the order of docs/kernel.md
+(tests/test_differential.py, tests/test_kernel_differential.py). ``EveryLegalSuccessor`` is the
+readable form of the section 3.2 ablation the kernel runs as ``every_legal``.
 """
 
 from __future__ import annotations
@@ -17,10 +18,39 @@ from fggrl.rng import uniforms_for
 from fggrl.specs.learning import FiveLeggedStart
 
 
+class _LegalSets:
+    """Successor sets that ignore ``good_only``: every legal successor at v."""
+
+    def __init__(self, succ):
+        self._succ = succ
+
+    def get(self, state: int, v: int, good_only: bool) -> frozenset[int]:
+        return self._succ.get(state, v, False)
+
+
+class EveryLegalSuccessor(Selector):
+    """Section 3.2 ablated: free state generation is a uniform draw among every legal successor at v
+    (one uniform of the episode's stream), not Steps 1-4's good states (module doc)."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.succ = _LegalSets(self.succ)
+        self._ordered: dict[tuple[int, int], tuple[int, ...]] = {}
+
+    def _fsg(self, p: int, v: int) -> int:
+        cands = self._ordered.get((p, v))
+        if cands is None:
+            cands = self._ordered[(p, v)] = tuple(sorted(self.succ.get(p, v, False)))
+        q = cands[min(int(self.uniform() * len(cands)), len(cands) - 1)]
+        if self.trace is not None:
+            self._note(q, "fsg", True, f"drawn among {len(cands)} legal successors")
+        return q
+
+
 def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, sink=None,
                 trace: list | None = None, selector: type[Selector] = Selector) -> list[StepRecord]:
     """One episode of ``setup``'s experiment; ``sink`` gets every utility update, ``trace`` every candidate;
-    ``selector``: a subclass of Selector for an ablation (fggrl.agents.fggrl_agent)."""
+    ``selector``: a subclass of Selector for an ablation (EveryLegalSuccessor)."""
     tables, L, exp, robot = setup.tables, setup.learning, setup.experiment, setup.robot
     uniform = uniforms_for(seed)
     table = UtilityTable(L, sink)

@@ -1,9 +1,9 @@
-"""The compiled form of one FGGRL episode (numba): the second form of fggrl.batch.engine.
-
-The readable reference is the Python of fggrl.fsg (section 3.2), fggrl.learning (Eq. 1-5, sections
-4.1-4.2) and fggrl.batch.engine (the episode flow: slowdown 4.3, five-legged Steps 1-6). This module
-restates those rules over flat arrays, in the same order, drawing the same uniforms in the order
-docs/kernel.md states; tests/test_kernel_differential.py proves the two forms give the same records.
+"""The rules of the paper, compiled (numba): free state generation (section 3.2), the utility table
+(section 4.1: Eqs. 2-3, evaporation, elimination), selection (section 4.2, Eq. 4; section 5 Step 1)
+and the rewards (Eqs. 1 and 5), over flat arrays. The machine interpreter (fggrl.kernel.interpreter)
+calls them from the guards and actions of a compiled machine; they draw the uniforms in the order
+docs/kernel.md states. fggrl.fsg and fggrl.learning state the same rules in Python for the
+event-driven runtime; tests/test_kernel_differential.py proves both forms give the same records.
 
 The utility table is kept as Python dicts keep it: the sources in the order their dict was created,
 each source's transitions in the order they were inserted (both doubly linked lists over flat
@@ -27,10 +27,12 @@ OUT_HEAD, OUT_TAIL, N_SOURCES, N_TRANS, FREE_TOP, STAMP, H_LEN, H_START = range(
 # PF: float64 parameters
 (F_INITIAL, F_EVAPORATION, F_MIN_TRANSITION, F_MIN_STATE_SUM, F_MIN_U, F_MAX_U, F_SLOWDOWN, F_STABLE,
  F_GIVE_UP, F_MSP, F_MSP5, F_RESTORE, F_NOMINAL, F_MIN_MARGIN, F_ROBOT_MIN_MARGIN, F_BLEND_WEIGHT) = range(16)
+N_PF = 16
 # PI: int64 parameters; readings as the codes of fggrl.kernel.arrays
 (I_HISTORY, I_ATTEMPTS, I_FIVE_SPEED, I_EVAP, I_EVAP_BEFORE, I_INIT_BEFORE, I_NEG_SCALE, I_PU, I_GREEDY,
  I_TARGETS6, I_TARGETS5, I_INCOMING6, I_INCOMING5, I_OWN6, I_OWN5, I_FROM_INITIAL, I_FALL_REWARD,
- I_CLEAR_AT_RESET, I_N_STEPS, I_INITIAL, I_BLENDED) = range(21)
+ I_CLEAR_AT_RESET, I_N_STEPS, I_INITIAL, I_BLENDED, I_EVERY_LEGAL, I_MAX_EVENTS) = range(23)
+N_PI = 23
 EVAP_ALL, EVAP_ALL_BUT_TAKEN, EVAP_ALL_BUT_REWARDED, EVAP_NONE = 0, 1, 2, 3
 SCALE_ONE_MINUS_U, SCALE_U, SCALE_NONE = 0, 1, 2
 PU_MEAN, PU_SUM_CAPPED, PU_MAX = 0, 1, 2
@@ -455,120 +457,76 @@ def _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRAT
 
 
 @njit(cache=True, inline="always")
-def _choose(rng, S, T, TU, META, MARK, PF, PI, GOOD, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES, BUF_W, BUF_Q,
-            SCRATCH, p, v, five, slowing):
-    """P* and where it came from: fggrl.learning.Selector.six_legged, .slowdown and .five_legged."""
+def _fsg_every_legal(rng, p, v, DIG, LEGOPT):
+    """The ablation of section 3.2 (fggrl.agents.fggrl_agent.EveryLegalSuccessor): one uniform draws
+    among every legal successor of P at v, in the order of their codes (leg 1 is the leading digit, so
+    the product of each leg's options in increasing order is that order)."""
+    n = 1
+    for i in range(LEGS):
+        c = 0
+        for t in range(6):
+            c += LEGOPT[v, DIG[p, i], t]
+        n *= c
+    k = min(int(rng.random() * n), n - 1)
+    code, rest = 0, n
+    for i in range(LEGS):
+        c = 0
+        for t in range(6):
+            c += LEGOPT[v, DIG[p, i], t]
+        rest //= c
+        j = k // rest
+        k -= j * rest
+        for t in range(6):
+            if LEGOPT[v, DIG[p, i], t]:
+                if j == 0:
+                    code += t * W[i]
+                    break
+                j -= 1
+    return code
+
+
+@njit(cache=True, inline="always")
+def _choose(rng, S, T, TU, META, MARK, PF, PI, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES,
+            BUF_W, BUF_Q, SCRATCH, p, v, five, slowing):
+    """P* and where it came from: fggrl.learning.Selector.six_legged, .slowdown and .five_legged.
+    ``GOODSEL`` is GOOD, or every state under the every-legal-successor ablation (I_EVERY_LEGAL)."""
     q, source = NONE, SRC_FSG
     if not slowing:  # section 4.3: a slowdown step never uses the table
-        q = _memorized_transition(rng, S, T, TU, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, not five)
+        q = _memorized_transition(rng, S, T, TU, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, not five)
         if q >= 0:
             source = SRC_TRANSITION
         elif q == NONE or five:  # six legs: a recalled transition that does not fit v goes to FSG
-            q = _memorized_state(rng, S, T, TU, META, MARK, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five,
+            q = _memorized_state(rng, S, T, TU, META, MARK, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five,
                                  PF[F_MSP5] if five else PF[F_MSP])
             if q >= 0:
                 source = SRC_STATE
     if q < 0:
-        q = _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, PF[F_RESTORE], SCRATCH)
+        if PI[I_EVERY_LEGAL]:
+            q = _fsg_every_legal(rng, p, v, DIG, LEGOPT)
+        else:
+            q = _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, PF[F_RESTORE], SCRATCH)
         source = SRC_FSG
     return q, source
 
 
-# --- the episode (fggrl.batch.engine.run_episode) --------------------------------------------------
+# --- rewards (section 4.1, Eq. 1; section 5, Eq. 5) ---------------------------------------------------
 
 @njit(cache=True, inline="always")
-def _record(R, RF, row, step, epoch, five, p, q, v_cmd, v, source, margin, reward, attempts, falls, nmem, ntrans):
-    R[row, R_STEP], R[row, R_EPOCH], R[row, R_FIVE], R[row, R_STATE], R[row, R_NEXT] = step, epoch, five, p, q
-    R[row, R_VCMD], R[row, R_V], R[row, R_SOURCE], R[row, R_ATTEMPTS] = v_cmd, v, source, attempts
-    R[row, R_FALLS], R[row, R_NMEM], R[row, R_NTRANS] = falls, nmem, ntrans
-    RF[row, 0], RF[row, 1] = margin, reward
+def reward_eq1(margin, v_used, v_commanded, nominal, slowdown):
+    """Eq. (1), fggrl.learning.reward_eq1: r_sm from the six-legged margin against the nominal 7 cm."""
+    if v_used != v_commanded:
+        return slowdown
+    x = 2.0 / (1.0 + np.exp(nominal - margin))
+    return x - 1.0 if margin >= nominal else x - 1.5
 
 
-@njit(cache=True)
-def run_episode(rng, EPOCHS, EPM, SIXM, GOOD, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI,
-                S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
-    """One episode into the record arrays R, RF; returns the number of records, or NOT_GOOD."""
-    initial = PI[I_INITIAL]
-    # a fresh table: forget the previous episode's sources, free every slot
-    p = META[OUT_HEAD]
-    while p >= 0:
-        S[p, COUNT] = 0
-        p = S[p, NEXT]
-    cap = FREE.shape[0]
-    for k in range(cap):
-        FREE[k] = cap - 1 - k
-    META[OUT_HEAD], META[OUT_TAIL], META[N_SOURCES], META[N_TRANS] = -1, -1, 0, 0
-    META[FREE_TOP], META[H_LEN], META[H_START] = cap, 0, 0
-
-    n_steps, n_attempts, five_speed = PI[I_N_STEPS], PI[I_ATTEMPTS], PI[I_FIVE_SPEED]
-    min_margin, nominal, slowdown_r = PF[F_MIN_MARGIN], PF[F_NOMINAL], PF[F_SLOWDOWN]
-    stable_r, give_up_r = PF[F_STABLE], PF[F_GIVE_UP]
-    p, five, v_cmd, row = initial, False, -1, 0
-    n_epochs = EPOCHS.shape[0]
-    for e in range(n_epochs):
-        first, last_step, speed, keep = EPOCHS[e, 0], EPOCHS[e, 1], EPOCHS[e, 2], EPOCHS[e, 3]
-        if first > n_steps:
-            break
-        if not (keep and not five and v_cmd >= 0):  # fggrl.specs.experiment.Epoch.speed_command
-            v_cmd = speed
-        last = n_steps if e == n_epochs - 1 else min(last_step, n_steps)
-        for step in range(first, last + 1):
-            attempts = falls = 0
-            stable = False
-            q, source, v, m, r = NONE, SRC_FSG, v_cmd, 0.0, 0.0
-            while True:  # one attempt on six legs; section 5 Steps 1-5 on five
-                if five:
-                    if attempts >= n_attempts:
-                        break
-                    attempts += 1
-                    v, slowing = five_speed, False
-                else:
-                    slowing = GOOD[v_cmd, p] == 0  # section 4.3: slow down to v = 1
-                    v = 1 if slowing else v_cmd
-                q, source = _choose(rng, S, T, TU, META, MARK, PF, PI, GOOD, DIG, LEGOPT, TARGETS, NTARGETS, LIFT,
-                                    VIOLATES, BUF_W, BUF_Q, SCRATCH, p, v, five, slowing)
-                if q == NOT_GOOD:
-                    if not five:
-                        return NOT_GOOD
-                    attempts = n_attempts  # nothing to generate from: give up at once
-                    continue
-                m = EPM[e, q]
-                if m >= min_margin:  # False for NaN (a side without support)
-                    stable = True
-                    if five:  # fggrl.learning.reward_stood_five: Eq. (5), or section 8's blend
-                        r = stable_r
-                        if PI[I_BLENDED]:
-                            lo = PF[F_ROBOT_MIN_MARGIN]
-                            x = max(-1.0, min(1.0, (m - lo) / (nominal - lo)))
-                            w = PF[F_BLEND_WEIGHT]
-                            r = r * ((1.0 - w) + w * x)
-                    elif v != v_cmd:  # Eq. (1), fggrl.learning.reward_eq1
-                        r = slowdown_r
-                    else:
-                        x = 2.0 / (1.0 + np.exp(nominal - SIXM[q]))
-                        r = x - 1.0 if SIXM[q] >= nominal else x - 1.5
-                    break
-                # a fall (section 5, Step 3); the first starts five-legged walking
-                if five:
-                    falls += 1
-                else:
-                    attempts = falls = 1
-                _remove_transition(S, T, FREE, META, p, q)
-                if PI[I_FALL_REWARD]:
-                    _distribute(S, T, TU, META, HIST, WEIGHTS, PF, PI, give_up_r)
-                if not five:
-                    five, v_cmd = True, speed
-                    if PI[I_FROM_INITIAL]:
-                        attempts = n_attempts
-            if stable:
-                tp, nxt = p, q
-                if not five:
-                    attempts, falls = 1, 0
-            else:  # Step 6: give up, reinitialise
-                tp, nxt, source, v, r, m = -1, initial, SRC_RESET, five_speed, give_up_r, EPM[e, initial]
-            _end_of_iteration(S, T, TU, FREE, META, HIST, WEIGHTS, PF, PI, tp, nxt, r, not stable)
-            _record(R, RF, row, step, e, 1 if five else 0, p, nxt, v_cmd, v, source, m, r, attempts, falls,
-                    _n_memorized(S, T, META, MARK, PI, five), META[N_TRANS])
-            row += 1
-            p = nxt
-    return row
+@njit(cache=True, inline="always")
+def reward_stood_five(margin, PF, PI):
+    """Eq. (5) for a stood five-legged step, or section 8's blend (fggrl.learning.reward_stood_five)."""
+    r = PF[F_STABLE]
+    if PI[I_BLENDED]:
+        lo, nominal = PF[F_ROBOT_MIN_MARGIN], PF[F_NOMINAL]
+        x = max(-1.0, min(1.0, (margin - lo) / (nominal - lo))) if margin == margin else -1.0
+        w = PF[F_BLEND_WEIGHT]
+        r = r * ((1.0 - w) + w * x)
+    return r
