@@ -10,6 +10,7 @@ from dataclasses import asdict, dataclass, field
 from functools import cached_property
 from pathlib import Path
 
+from fggrl.errors import FggrlError
 from fggrl.model.geometry import Robot
 from fggrl.model.state import decode
 from fggrl.model.tables import SuccessorSets, Tables, build_tables
@@ -93,6 +94,15 @@ def setup_from_texts(robot: str, learning: str, experiment: str, origin: str = "
     return Setup(r.robot_from_dict(*spec(robot, "robot", r.ROBOT_SCHEMA, r.check_consistency)),
                  lg.learning_from_dict(*spec(learning, "learning", lg.LEARNING_SCHEMA, lg.check_consistency)),
                  e.experiment_from_dict(*spec(experiment, "experiment", e.EXPERIMENT_SCHEMA, e.check_consistency)))
+
+
+def setup_of(contents) -> Setup:
+    """The setup a log stores (its ``spec.*`` metadata): what check, replay and upgrade rebuild a run from."""
+    md = contents.metadata
+    missing = [k for k in ("spec.robot", "spec.learning", "spec.experiment") if k not in md]
+    if missing:
+        raise FggrlError(f"{contents.path}: the log does not store {', '.join(missing)}; it cannot be checked")
+    return setup_from_texts(md["spec.robot"], md["spec.learning"], md["spec.experiment"], origin=contents.path)
 
 
 def epoch_records(records: list[StepRecord], epoch: Epoch) -> list[StepRecord]:

@@ -13,7 +13,7 @@ from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 
 from fggrl.audit.utilities import TOL, UtilityAudit
-from fggrl.episode import Setup, setup_from_texts
+from fggrl.episode import Setup, setup_of
 from fggrl.errors import FggrlError
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
@@ -83,14 +83,6 @@ class Report:
     def not_audited(self) -> dict[str, int]:
         """Topics of the log that no rule reads, with their message counts."""
         return {t: n for t, n in sorted(self.topics.items()) if t not in AUDITED}
-
-
-def setup_of(contents) -> Setup:
-    md = contents.metadata
-    missing = [k for k in ("spec.robot", "spec.learning", "spec.experiment") if k not in md]
-    if missing:
-        raise FggrlError(f"{contents.path}: the log does not store {', '.join(missing)}; it cannot be checked")
-    return setup_from_texts(md["spec.robot"], md["spec.learning"], md["spec.experiment"], origin=contents.path)
 
 
 def non_finite(value, where: str) -> list[str]:

@@ -12,7 +12,7 @@ import json
 from collections import Counter
 from dataclasses import dataclass, field
 
-from fggrl.audit.check import setup_of
+from fggrl.episode import setup_of
 from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
 from fggrl.errors import FggrlError

@@ -147,7 +147,7 @@ def _rewrite(log, path: Path, found: str, had_scene: bool) -> Upgraded:
 
 def _scene_of(log):
     """The SceneBuilder ``fggrl run`` would have drawn the log with (shipped hardware spec)."""
-    from fggrl.audit.check import setup_of
+    from fggrl.episode import setup_of
     from fggrl.view import scene_builder
 
     realtime = log.metadata.get("clock") == "wall"

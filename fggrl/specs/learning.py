@@ -267,8 +267,3 @@ def learning_from_dict(data: dict, source: str = "") -> Learning:
 def load_learning(path: Path | str | None = None) -> Learning:
     path = spec_path(path, "learning.toml")
     return learning_from_dict(load(path, LEARNING_SCHEMA, check_consistency), str(path))
-
-
-# Every value of every reading is graded against the paper's text beside these definitions; loading the
-# grades checks that none is missing (fggrl.specs.grades).
-from fggrl.specs import grades as _grades  # noqa: E402,F401
