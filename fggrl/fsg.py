@@ -6,7 +6,7 @@ it took. Randomness comes from a seeded uniform stream (fggrl.rng).
 
 The order of the draws (per cycle: Step 1 one touchdown per lifted leg of P, Step 2 one uniform per
 supporting leg of P', Step 3 one per restorable lifted leg and pass, leg 1 first) is stated with the
-rest of an episode's in docs/kernel.md; fggrl.kernel.episode is the compiled second form.
+rest of an episode's in docs/kernel.md; fggrl.kernel.rules is the compiled second form.
 """
 
 from __future__ import annotations

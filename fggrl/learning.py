@@ -1,6 +1,6 @@
 """FGGRL learning (paper sections 4 and 5): rewards, the utility table, and the selection of the
-next state. Pure and seeded: the batch engine and the supervisor both use it. This is the readable
-reference; fggrl.kernel.episode is its compiled second form, and docs/kernel.md states the order in
+next state. Pure and seeded: the supervisor's actions use it. This is the readable
+reference; fggrl.kernel.rules is its compiled second form, and docs/kernel.md states the order in
 which both draw their uniforms.
 """
 

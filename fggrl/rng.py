@@ -1,7 +1,7 @@
 """Seeded randomness shared by every path that must give the same trajectory for the same seed.
 
 One episode draws from one stream of uniforms on [0, 1) taken in blocks from a
-``numpy.random.Generator``; the batch engine, the event-driven runtime and the compiled kernel
+``numpy.random.Generator``; the event-driven runtime, the compiled interpreter and the tests' readable reference
 (which calls the same Generator one draw at a time) consume it in the order docs/kernel.md
 states, so they agree draw for draw.
 """

@@ -1,1 +1,1 @@
-"""The batch engine: many episodes on the precomputed tables, no per-event machinery."""
+"""Studies: many episodes of any machine on the compiled interpreter (fggrl.kernel), locally or on Dask."""

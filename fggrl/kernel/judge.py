@@ -1,7 +1,7 @@
 """The compiled form of an episode's judging and summary (numba): the second form of section 6's
 success criteria (fggrl.episode.epoch_succeeded, the reference) and of fggrl.batch.summary.
 
-It reads the record arrays the kernel wrote (fggrl.kernel.episode: one row per step, row = step - 1)
+It reads the record arrays the interpreter wrote (fggrl.kernel.interpreter: one row per step, row = step - 1)
 instead of StepRecords, so a study never builds the records it only judges.
 tests/test_kernel_differential.py proves it gives the reference's EpisodeSummary under every reading.
 

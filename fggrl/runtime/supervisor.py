@@ -3,8 +3,9 @@
 It owns the learning table and the selection of the next state (sections 4.1-4.2), the speed command
 and the slowdown of section 4.3, and the five-legged cycle of section 5; it commands the leg machines
 phase by phase and a backend carries the iteration out. The rules are the model's and the learning
-layer's, called in the order of fggrl.batch.engine, so that one seed gives the batch engine's
-StepRecords exactly (tests/test_differential.py).
+layer's, in the order the machine fires its actions; the compiled interpreter (fggrl.kernel.interpreter)
+runs the same actions by id, so one seed gives the same StepRecords on both engines
+(tests/test_machine_compiler.py; against the tests' readable loop, tests/test_differential.py).
 
 The supervisor decides from what the robot reports (a fall) and from the six-legged model (the
 reward of Eq. 1). The experiment's deficient legs are used only for the margins the records show.

@@ -1,4 +1,4 @@
-"""The one call of the search into the batch engine: success counts of a Setup over seeded episodes.
+"""The one call of the search into the batch runner (the compiled interpreter): success counts of a Setup over seeded episodes.
 
 Episode i of a run with seed S uses ``fggrl.rng.episode_seeds(S, N)[i]``, whatever the engine and
 the number of processes, so a count depends only on the Setup, N and S.

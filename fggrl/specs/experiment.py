@@ -11,7 +11,7 @@ from fggrl.specs.paths import named_by, spec_path
 from fggrl.specs.schema import Field, ListOf, load, show
 
 SUCCESS_KINDS = ("margin-above", "five-legged-stable")
-MAX_STEPS = 1_000_000  # an episode of the paper has 500 steps; a million take about half a minute in the batch engine
+MAX_STEPS = 1_000_000  # an episode of the paper has 500 steps; a million take a few seconds on the compiled interpreter
 MAX_DEFICIENT = 1  # section 5: five-legged walking with one (rear) leg out of order
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")  # a log's file name holds it; a dotted key addresses an epoch by it
 _STEPS = dict(minimum=1, maximum=MAX_STEPS, why="the steps of an experiment are bounded")
@@ -69,7 +69,7 @@ class Epoch:
         """The speed commanded as this epoch begins: its own, unless it keeps the current speed until
         the first fall while the robot still walks on six legs (section 6, epoch E of Table 1: "the
         robot falls while walking with the speed of 3 units"). The compiled kernel restates this
-        (fggrl.kernel.episode.run_episode)."""
+        (fggrl.kernel.interpreter.run_episode)."""
         if self.keep_speed_until_first_fall and not five and current is not None:
             return current
         return self.speed
