@@ -20,6 +20,10 @@ import statistics
 import subprocess
 import sys
 import time
+import sys as _sys
+from pathlib import Path as _Path
+
+_sys.path.insert(0, str(_Path(__file__).resolve().parent.parent / "tests"))  # tests/reference.py
 
 
 def baseline() -> float:
@@ -48,7 +52,7 @@ class Timer:
 
 def fsg_rates(timer: Timer, repeats: int) -> dict[int, float]:
     from fggrl.episode import Setup
-    from fggrl.fsg import free_state_generation
+    from reference import free_state_generation
     from fggrl.learning import INITIAL
     from fggrl.rng import uniforms_for
 

@@ -17,11 +17,16 @@ import time
 
 import numpy as np
 
-from fggrl.fsg import FsgParams, free_state_generation
+from fggrl.specs.learning import FsgParams
+from reference import free_state_generation
 from fggrl.model.tables import build_tables
 from fggrl.rng import uniforms_for
 from fggrl.specs.learning import FSG_FLOOR, load_learning
 from fggrl.specs.robot import load_robot
+import sys as _sys
+from pathlib import Path as _Path
+
+_sys.path.insert(0, str(_Path(__file__).resolve().parent.parent / "tests"))  # tests/reference.py
 
 
 def mean_cycles(tables, params: FsgParams, states: int, repeats: int, seed: int = 0) -> list[float]:

@@ -29,6 +29,10 @@ import time
 from pathlib import Path
 
 from revision import ROOT, export
+import sys as _sys
+from pathlib import Path as _Path
+
+_sys.path.insert(0, str(_Path(__file__).resolve().parent.parent / "tests"))  # tests/reference.py
 
 ONE_EPISODE = ("from fggrl.episode import Setup; from fggrl.kernel.run import KernelSetup; "
                "from fggrl.runtime.models import compiled; import time; t = time.perf_counter(); KernelSetup(Setup.load(), None, compiled()).run(1); "

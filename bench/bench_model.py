@@ -12,6 +12,10 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+import sys as _sys
+from pathlib import Path as _Path
+
+_sys.path.insert(0, str(_Path(__file__).resolve().parent.parent / "tests"))  # tests/reference.py
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,7 +30,7 @@ def wall(cmd: list[str], repeat: int) -> float:
 
 
 def fsg_rate(v: int, n: int = 30000) -> float:
-    from fggrl.fsg import free_state_generation
+    from reference import free_state_generation
     from fggrl.model.state import INITIAL_STATE, encode
     from fggrl.model.tables import build_tables
     from fggrl.rng import uniforms_for

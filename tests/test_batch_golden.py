@@ -1,6 +1,6 @@
 """Golden trajectories: the batch engine's episodes must not change, bit for bit, while it is optimised.
 
-The event-driven runtime mirrors fggrl.fsg / fggrl.learning draw for draw, so any change here
+The event-driven runtime and the interpreter mirror tests/reference.py draw for draw, so any change here
 would break the differential test too. Each case digests the full StepRecord list (floats by
 repr, so bit-exact); a few also digest every utility update and every candidate considered.
 

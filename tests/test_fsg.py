@@ -3,7 +3,7 @@
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fggrl.fsg import NotGood, free_state_generation
+from reference import NotGood, free_state_generation
 from fggrl.model.state import INITIAL_STATE, N_STATES, encode
 from fggrl.model.stepping import is_successor
 from fggrl.rng import uniforms_for

@@ -1,5 +1,5 @@
 """The compiled kernel (fggrl.kernel) and the readable Python reference (tests/reference.py, built on
-fggrl.fsg and fggrl.learning) give the same StepRecords, step for step, under every reading.
+its free state generation, utility table and selection) give the same StepRecords, step for step, under every reading.
 
 Both draw the uniforms of docs/kernel.md in the same order, so every field must be equal, floats bit
 for bit: states, speeds, sources, margins, rewards, attempts, falls and the table's sizes.

@@ -15,12 +15,14 @@ from fggrl.cli import main
 from fggrl.episode import Setup
 from fggrl.model.state import INITIAL_STATE, decode, encode
 from fggrl.model.stepping import is_successor
+from fggrl.runtime.models import load_machines
 from fggrl.runtime.recorder import MemoryWriter, Recorder
 from fggrl.runtime.supervisor import Supervisor
 from fggrl.specs.experiment import Epoch
 
 SETUP = Setup.load()
 TABLES, L = SETUP.tables, SETUP.learning
+MACHINES = load_machines()
 BOUND = SETUP.robot.theorem1_bound_cm
 
 
@@ -43,7 +45,7 @@ class SupervisorRun(RuleBasedStateMachine):
         self.robot = ShakyRobot(TABLES)
         self.writer = MemoryWriter()
         self.rec = Recorder(self.writer)
-        self.sup = Supervisor(SETUP, self.robot, seed, emit=self.rec)
+        self.sup = Supervisor(SETUP, self.robot, seed, emit=self.rec, machines=MACHINES)
         self.sup.begin()
         self.step, self.epochs, self.deficient, self.v_cmd = 0, 0, (), speed
         self._epoch(speed)
@@ -95,13 +97,12 @@ class SupervisorRun(RuleBasedStateMachine):
                 assert decode(q) == INITIAL_STATE and r.falls == r.attempts == L.attempts
             else:
                 assert r.falls == r.attempts - 1 and is_successor(p, q, r.v_used, TABLES.rule)
-        assert r.memorized_transitions == self.sup.table.n_transitions
+        assert r.memorized_transitions == self.sup.learner.n_transitions == len(self.sup.learner.transitions())
 
     @invariant()
     def utilities_stay_in_range(self):
         if hasattr(self, "sup"):
-            for d in self.sup.table.out.values():
-                assert all(L.min_transition <= u <= L.max_utility for u in d.values())
+            assert all(L.min_transition <= u <= L.max_utility for _, _, u in self.sup.learner.transitions())
 
     @invariant()
     def robot_stands_where_the_supervisor_thinks(self):

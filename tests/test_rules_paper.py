@@ -15,7 +15,8 @@ import pytest
 
 from reference import run_episode
 from fggrl.batch.overrides import setup_with
-from fggrl.learning import INITIAL, Selector, UtilityTable, eq3_weights, p_u, reward_eq1, reward_eq5
+from fggrl.learning import INITIAL, eq3_weights, reward_eq1, reward_eq5
+from reference import Selector, UtilityTable, p_u
 from fggrl.model.state import encode
 from fggrl.rng import Uniforms
 from fggrl.specs.learning import (PU, Eq3Weight, Evaporation, NegativeRewardScale, Readings, load_learning)

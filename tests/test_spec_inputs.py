@@ -241,7 +241,8 @@ def test_fsg_at_the_floor_ends_in_bounded_time(tables):
     every probability at the floor ends within a bounded number of cycles (at 0.01 it takes ~10^6)."""
     import numpy as np
 
-    from fggrl.fsg import FsgParams, free_state_generation
+    from fggrl.specs.learning import FsgParams
+    from reference import free_state_generation
     from fggrl.rng import uniforms_for
 
     f = learning_spec.FSG_FLOOR

@@ -4,3 +4,7 @@
 cache directory (platformdirs) before numba is imported, so compiled code is kept between runs and
 never written next to the sources; the first run on a machine says in one line that it compiles.
 """
+
+from fggrl.kernel import cache as _cache
+
+_cache.prepare()  # before any of the compiled modules is imported (each is imported through this package)

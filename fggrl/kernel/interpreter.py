@@ -97,7 +97,7 @@ def _record(R, RF, CTX, EPM, S, T, META, MARK, PI, five, nxt, r, source):
 
 @njit(cache=True)
 def _act(a, rng, CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT,
-         VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
+         VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
     """Run action ``a``; False when the episode cannot go on (ERR says why)."""
     initial = PI[k.I_INITIAL]
     if a == A_START_ROBOT:  # the initialisation state [1 1 1 1 1 1]
@@ -118,7 +118,7 @@ def _act(a, rng, CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DI
             CTX[C_ATTEMPTS] += 1
         else:  # section 4.2 at the commanded speed, or 4.3's slowdown at v = 1
             CTX[C_MODE], CTX[C_V] = MODE_SIX, 1 if slowing else CTX[C_VCMD]
-        q, source = k._choose(rng, S, T, TU, META, MARK, PF, PI, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS,
+        q, source = k._choose(rng, S, T, TU, META, EV, MARK, PF, PI, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS,
                               LIFT, VIOLATES, BUF_W, BUF_Q, SCRATCH, CTX[C_P], CTX[C_V], five, slowing)
         if q == k.NOT_GOOD:
             if not five:
@@ -150,21 +150,21 @@ def _act(a, rng, CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DI
     if a == A_REWARD_SIX:  # Eq. (1) from the six-legged margin (the robot does not know a leg failed), 4.1
         q = CTX[C_Q]
         r = k.reward_eq1(SIXM[q], CTX[C_V], CTX[C_VCMD], PF[k.F_NOMINAL], PF[k.F_SLOWDOWN])
-        k._end_of_iteration(S, T, TU, FREE, META, HIST, WEIGHTS, PF, PI, CTX[C_P], q, r, False)
+        k._end_of_iteration(S, T, TU, FREE, META, EV, HIST, WEIGHTS, PF, PI, BUF_Q, BUF_W, CTX[C_P], q, r, False)
         return _record(R, RF, CTX, EPM, S, T, META, MARK, PI, False, q, r, CTX[C_SOURCE])
     if a == A_REWARD_FIVE:  # Step 2: Eq. (5), or section 8's blend
         q = CTX[C_Q]
         r = k.reward_stood_five(EPM[CTX[C_EPOCH], q], PF, PI)
-        k._end_of_iteration(S, T, TU, FREE, META, HIST, WEIGHTS, PF, PI, CTX[C_P], q, r, False)
+        k._end_of_iteration(S, T, TU, FREE, META, EV, HIST, WEIGHTS, PF, PI, BUF_Q, BUF_W, CTX[C_P], q, r, False)
         return _record(R, RF, CTX, EPM, S, T, META, MARK, PI, True, q, r, CTX[C_SOURCE])
     if a == A_NOTE_FALL:  # Step 3: the failed transition goes at once; the first fall starts five-legged walking
         if CTX[C_MODE] == MODE_SIX:
             CTX[C_ATTEMPTS], CTX[C_FALLS] = 1, 1
         else:
             CTX[C_FALLS] += 1
-        k._remove_transition(S, T, FREE, META, CTX[C_P], CTX[C_Q])
+        k._remove_transition(S, T, TU, FREE, META, EV, CTX[C_P], CTX[C_Q])
         if PI[k.I_FALL_REWARD]:
-            k._distribute(S, T, TU, META, HIST, WEIGHTS, PF, PI, PF[k.F_GIVE_UP])
+            k._distribute(S, T, TU, META, EV, HIST, WEIGHTS, PF, PI, PF[k.F_GIVE_UP])
         if not CTX[C_FIVE]:
             CTX[C_FIVE], CTX[C_VCMD] = 1, EPOCHS[CTX[C_EPOCH], 2]
             if PI[k.I_FROM_INITIAL]:
@@ -175,7 +175,7 @@ def _act(a, rng, CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DI
     if a == A_GIVE_UP:  # Step 6: reward -1.5 over the history, clear it, stand at [1 1 1 1 1 1]
         CTX[C_V] = PI[k.I_FIVE_SPEED]
         r = PF[k.F_GIVE_UP]
-        k._end_of_iteration(S, T, TU, FREE, META, HIST, WEIGHTS, PF, PI, -1, initial, r, True)
+        k._end_of_iteration(S, T, TU, FREE, META, EV, HIST, WEIGHTS, PF, PI, BUF_Q, BUF_W, -1, initial, r, True)
         if not _record(R, RF, CTX, EPM, S, T, META, MARK, PI, True, initial, r, k.SRC_RESET):
             return False
         return _place(LEGOK, LEGSTATE, ERR, CTX, DIG, initial)
@@ -187,7 +187,7 @@ def _act(a, rng, CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DI
 @njit(cache=True)
 def _fire(trigger, rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PTR, ACT_MID, ACT_ID, CTX, LEGSTATE,
           ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI,
-          S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
+          S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
     """The first alternative of ``trigger`` from the current state whose guards pass (they exclude each
     other, fggrl.runtime.machines), its actions in the order of the transitions library: the machine's
     before_state_change and the transition's before, the states left, the states entered, its after."""
@@ -205,7 +205,7 @@ def _fire(trigger, rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PT
             if j == ACT_MID[alt]:
                 CTX[C_LEAF] = ALT_DEST[alt]
             if not _act(ACT_ID[j], rng, CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT,
-                        TARGETS, NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, MARK, HIST, BUF_W,
+                        TARGETS, NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, EV, MARK, HIST, BUF_W,
                         BUF_Q, SCRATCH, R, RF):
                 if ERR[X_CODE] == 0:  # only a record that does not fit says nothing itself
                     ERR[X_CODE] = E_FULL
@@ -220,7 +220,7 @@ def _fire(trigger, rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PT
 @njit(cache=True)
 def run_episode(rng, MI, AUTO, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PTR, ACT_MID, ACT_ID, LEGOK,
                 EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI,
-                S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF, CTX, LEGSTATE, ERR):
+                S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF, CTX, LEGSTATE, ERR):
     """One episode into the record arrays R, RF; the number of records, or -1 (ERR says why)."""
     # a fresh table: forget the previous episode's sources, free every slot
     p = META[k.OUT_HEAD]
@@ -244,7 +244,7 @@ def run_episode(rng, MI, AUTO, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT
     n_steps, max_events = PI[k.I_N_STEPS], PI[k.I_MAX_EVENTS]
     if not _fire(MI[MI_START], rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PTR, ACT_MID, ACT_ID, CTX,
                  LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT,
-                 VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
+                 VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
         return -1
     n_epochs = EPOCHS.shape[0]
     for e in range(n_epochs):  # fggrl.runtime.runner.run_episode: an epoch's commands, then its steps
@@ -255,7 +255,7 @@ def run_episode(rng, MI, AUTO, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT
         CTX[C_EPOCH] = e
         if not _fire(MI[MI_EPOCH], rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PTR, ACT_MID, ACT_ID,
                      CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT,
-                     VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
+                     VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
             return -1
         for step in range(first, last + 1):
             CTX[C_STEP] = step
@@ -268,12 +268,12 @@ def run_episode(rng, MI, AUTO, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT
                 events += 1
                 if not _fire(trigger, rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PTR, ACT_MID, ACT_ID,
                              CTX, LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS,
-                             NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q,
+                             NTARGETS, LIFT, VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q,
                              SCRATCH, R, RF):
                     return -1
                 trigger = AUTO[CTX[C_LEAF]]
     if not _fire(MI[MI_FINISH], rng, MI, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT_PTR, ACT_MID, ACT_ID, CTX,
                  LEGSTATE, ERR, LEGOK, EPOCHS, EPM, SIXM, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT,
-                 VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
+                 VIOLATES, WEIGHTS, PF, PI, S, T, TU, FREE, META, EV, MARK, HIST, BUF_W, BUF_Q, SCRATCH, R, RF):
         return -1
     return CTX[C_ROW]

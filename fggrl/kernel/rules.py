@@ -2,8 +2,9 @@
 (section 4.1: Eqs. 2-3, evaporation, elimination), selection (section 4.2, Eq. 4; section 5 Step 1)
 and the rewards (Eqs. 1 and 5), over flat arrays. The machine interpreter (fggrl.kernel.interpreter)
 calls them from the guards and actions of a compiled machine; they draw the uniforms in the order
-docs/kernel.md states. fggrl.fsg and fggrl.learning state the same rules in Python for the
-event-driven runtime; tests/test_kernel_differential.py proves both forms give the same records.
+docs/kernel.md states. The event-driven supervisor calls them too (fggrl.kernel.learner), so each has one
+production form; tests/reference.py states them in readable Python, the oracle of
+tests/test_kernel_differential.py.
 
 The utility table is kept as Python dicts keep it: the sources in the order their dict was created,
 each source's transitions in the order they were inserted (both doubly linked lists over flat
@@ -22,8 +23,9 @@ from numba import njit
 HEAD, TAIL, COUNT, NEXT, PREV = 0, 1, 2, 3, 4
 # T: int32[capacity, 4], per transition slot
 T_DST, T_NEXT, T_PREV, T_SRC = 0, 1, 2, 3
-# META: int64[8]
-OUT_HEAD, OUT_TAIL, N_SOURCES, N_TRANS, FREE_TOP, STAMP, H_LEN, H_START = range(8)
+# META: int64[N_META]; EV_LEN and LOGGING belong to the event buffer below
+OUT_HEAD, OUT_TAIL, N_SOURCES, N_TRANS, FREE_TOP, STAMP, H_LEN, H_START, EV_LEN, LOGGING = range(10)
+N_META = 10
 # PF: float64 parameters
 (F_INITIAL, F_EVAPORATION, F_MIN_TRANSITION, F_MIN_STATE_SUM, F_MIN_U, F_MAX_U, F_SLOWDOWN, F_STABLE,
  F_GIVE_UP, F_MSP, F_MSP5, F_RESTORE, F_NOMINAL, F_MIN_MARGIN, F_ROBOT_MIN_MARGIN, F_BLEND_WEIGHT) = range(16)
@@ -42,11 +44,33 @@ SRC_TRANSITION, SRC_STATE, SRC_FSG, SRC_RESET = 0, 1, 2, 3
 (R_STEP, R_EPOCH, R_FIVE, R_STATE, R_NEXT, R_VCMD, R_V, R_SOURCE, R_ATTEMPTS, R_FALLS, R_NMEM, R_NTRANS) = range(12)
 NONE, REFUSED = -1, -2  # no candidate; a recalled transition that does not fit the speed
 NOT_GOOD = -3  # free state generation asked to start from a state that is -1 or -2 at its speed
+# EV: float64[capacity, 8], what the rules did, for the event-driven runtime's log (written only while
+# META[LOGGING]): kind, then a, b, c (states, a count or a code), then four values
+(EV_EVAPORATE, EV_INITIALISE, EV_REWARD, EV_REMOVE_TRANSITION, EV_REMOVE_STATE, EV_CLEAR_HISTORY, EV_RECALLED,
+ EV_STATE_DRAWN, EV_STATE_DECLINED, EV_GENERATED, EV_LEGAL_DRAWN) = range(11)
+REASON_FALL, REASON_BELOW_MIN = 0, 1  # why a transition was removed
 LEGS = 6
+
+
+class NotGood(ValueError):
+    """Free state generation was asked to start from a state that is -1 or -2 at that speed (section 3.2)."""
+
+
 W = np.array([6 ** (LEGS - 1 - i) for i in range(LEGS)], dtype=np.int64)
 
 
 # --- the utility table: dicts in insertion order, over flat arrays ---------------------------------
+
+@njit(cache=True, inline="always")
+def _emit(EV, META, kind, a, b, c, x0, x1, x2, x3):
+    """One event for the log, when logging (the runtime drains EV after each call)."""
+    if META[LOGGING]:
+        i = META[EV_LEN]
+        if i < EV.shape[0]:
+            EV[i, 0], EV[i, 1], EV[i, 2], EV[i, 3] = kind, a, b, c
+            EV[i, 4], EV[i, 5], EV[i, 6], EV[i, 7] = x0, x1, x2, x3
+        META[EV_LEN] = i + 1
+
 
 @njit(cache=True, inline="always")
 def _find(S, T, p, q):
@@ -132,9 +156,11 @@ def _remove_state(S, T, FREE, META, p):
 
 
 @njit(cache=True, inline="always")
-def _remove_transition(S, T, FREE, META, p, q):
+def _remove_transition(S, T, TU, FREE, META, EV, p, q):
+    """A failed transition removed at once (section 5, Step 3)."""
     k = _find(S, T, p, q)
     if k >= 0:
+        _emit(EV, META, EV_REMOVE_TRANSITION, p, q, REASON_FALL, TU[k], 0.0, 0.0, 0.0)
         _remove_slot(S, T, FREE, META, k)
 
 
@@ -148,7 +174,7 @@ def _in_history(HIST, META, n, p, q):
 
 
 @njit(cache=True, inline="always")
-def _evaporate(S, T, TU, META, HIST, PF, PI, tp, tq):
+def _evaporate(S, T, TU, META, EV, HIST, PF, PI, tp, tq):
     """Section 4.1: every utility times 0.9, but those the evaporation reading keeps."""
     mode, f, n = PI[I_EVAP], PF[F_EVAPORATION], PI[I_HISTORY]
     if mode == EVAP_NONE:
@@ -166,10 +192,11 @@ def _evaporate(S, T, TU, META, HIST, PF, PI, tp, tq):
                 TU[k] *= f
             k = T[k, T_NEXT]
         p = S[p, NEXT]
+    _emit(EV, META, EV_EVAPORATE, -1, -1, 0, f, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
-def _distribute(S, T, TU, META, HIST, WEIGHTS, PF, PI, reward):
+def _distribute(S, T, TU, META, EV, HIST, WEIGHTS, PF, PI, reward):
     """Eq. (3) over the history, oldest first; a removed transition is skipped."""
     n, h = PI[I_HISTORY], META[H_LEN]
     lo, hi = PF[F_MIN_U], PF[F_MAX_U]
@@ -191,12 +218,15 @@ def _distribute(S, T, TU, META, HIST, WEIGHTS, PF, PI, reward):
         elif new > hi:
             new = hi
         TU[k] = new
+        _emit(EV, META, EV_REWARD, HIST[i, 0], HIST[i, 1], 0, u, new, reward, w)
 
 
 @njit(cache=True, inline="always")
-def _eliminate(S, T, TU, FREE, META, PF, initial):
-    """Utility elimination (< 0.02), then memorized state elimination (sum < 0.1), sparing P_i."""
+def _eliminate(S, T, TU, FREE, META, EV, PF, initial, BUF_Q, BUF_W):
+    """Utility elimination (< 0.02), then memorized state elimination (sum < 0.1), sparing P_i. The log
+    says each transition removed as it goes, then each state removed (BUF_Q, BUF_W hold them meanwhile)."""
     lo_t, lo_s = PF[F_MIN_TRANSITION], PF[F_MIN_STATE_SUM]
+    dead = 0
     p = META[OUT_HEAD]
     while p >= 0:
         nxt = S[p, NEXT]
@@ -206,20 +236,28 @@ def _eliminate(S, T, TU, FREE, META, PF, initial):
             kn = T[k, T_NEXT]
             if TU[k] >= lo_t:
                 total += TU[k]
-            elif S[p, COUNT] == 1:  # its last transition: the state goes (python: out.pop(p))
-                _remove_state(S, T, FREE, META, p)
-                break
             else:
+                _emit(EV, META, EV_REMOVE_TRANSITION, p, T[k, T_DST], REASON_BELOW_MIN, TU[k], 0.0, 0.0, 0.0)
+                if S[p, COUNT] == 1:  # its last transition: the state goes with it, unsaid
+                    _remove_state(S, T, FREE, META, p)
+                    break
                 _remove_slot(S, T, FREE, META, k)
             k = kn
         if S[p, COUNT] > 0 and p != initial and total < lo_s:
             _remove_state(S, T, FREE, META, p)
+            if META[LOGGING]:
+                BUF_Q[dead], BUF_W[dead] = p, total
+                dead += 1
         p = nxt
+    for j in range(dead):
+        _emit(EV, META, EV_REMOVE_STATE, BUF_Q[j], -1, 0, BUF_W[j], 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
-def _end_of_iteration(S, T, TU, FREE, META, HIST, WEIGHTS, PF, PI, tp, tq, reward, reset):
-    """fggrl.learning.UtilityTable.end_of_iteration; ``tp < 0`` when no transition was taken."""
+def _end_of_iteration(S, T, TU, FREE, META, EV, HIST, WEIGHTS, PF, PI, BUF_Q, BUF_W, tp, tq, reward, reset):
+    """One iteration's update in the order of docs/design.md section 4: evaporate, initialise the transition
+    just taken (Eq. 2), distribute the reward over the last transitions (Eq. 3), eliminate; a reset then
+    clears the history. ``tp < 0`` when no transition was taken."""
     n = PI[I_HISTORY]
     if tp >= 0:
         if META[H_LEN] < n:
@@ -230,18 +268,21 @@ def _end_of_iteration(S, T, TU, FREE, META, HIST, WEIGHTS, PF, PI, tp, tq, rewar
             META[H_START] = (META[H_START] + 1) % n
         HIST[i, 0], HIST[i, 1] = tp, tq
     if PI[I_EVAP_BEFORE]:
-        _evaporate(S, T, TU, META, HIST, PF, PI, tp, tq)
+        _evaporate(S, T, TU, META, EV, HIST, PF, PI, tp, tq)
     if tp >= 0 and PI[I_INIT_BEFORE] and _find(S, T, tp, tq) < 0:
         _add(S, T, TU, FREE, META, tp, tq, PF[F_INITIAL])
-    _distribute(S, T, TU, META, HIST, WEIGHTS, PF, PI, reward)
+        _emit(EV, META, EV_INITIALISE, tp, tq, 0, 0.0, PF[F_INITIAL], 0.0, 0.0)
+    _distribute(S, T, TU, META, EV, HIST, WEIGHTS, PF, PI, reward)
     if tp >= 0 and not PI[I_INIT_BEFORE] and _find(S, T, tp, tq) < 0:
         _add(S, T, TU, FREE, META, tp, tq, PF[F_INITIAL])
+        _emit(EV, META, EV_INITIALISE, tp, tq, 0, 0.0, PF[F_INITIAL], 0.0, 0.0)
     if not PI[I_EVAP_BEFORE]:
-        _evaporate(S, T, TU, META, HIST, PF, PI, tp, tq)
-    _eliminate(S, T, TU, FREE, META, PF, PI[I_INITIAL])
+        _evaporate(S, T, TU, META, EV, HIST, PF, PI, tp, tq)
+    _eliminate(S, T, TU, FREE, META, EV, PF, PI[I_INITIAL], BUF_Q, BUF_W)
     if reset and PI[I_CLEAR_AT_RESET]:
         META[H_LEN] = 0
         META[H_START] = 0
+        _emit(EV, META, EV_CLEAR_HISTORY, -1, -1, 0, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -298,7 +339,7 @@ def _choice(rng, weights, n, greedy):
 
 
 @njit(cache=True, inline="always")
-def _memorized_transition(rng, S, T, TU, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, good_only):
+def _memorized_transition(rng, S, T, TU, META, EV, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, good_only):
     """Step 1.i / section 4.2: with probability p_u (Eq. 4) one of P's transitions, drawn by utility."""
     n = S[p, COUNT]
     if n == 0:
@@ -322,10 +363,11 @@ def _memorized_transition(rng, S, T, TU, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p,
         pu = top
     if not rng.random() < pu:
         return NONE
-    q = BUF_Q[_choice(rng, BUF_W, n, PI[I_GREEDY])]
-    if _is_successor(DIG, LEGOPT, p, q, v) and ((not good_only) or GOOD[v, q] != 0):
-        return q
-    return REFUSED
+    j = _choice(rng, BUF_W, n, PI[I_GREEDY])
+    q = BUF_Q[j]
+    fits = _is_successor(DIG, LEGOPT, p, q, v) and ((not good_only) or GOOD[v, q] != 0)
+    _emit(EV, META, EV_RECALLED, q, -1, 1 if fits else 0, 0.0, 0.0, 0.0, BUF_W[j])
+    return q if fits else REFUSED
 
 
 @njit(cache=True, inline="always")
@@ -350,7 +392,7 @@ def _state_weight(S, T, TU, META, q, incoming):
 
 
 @njit(cache=True, inline="always")
-def _memorized_state(rng, S, T, TU, META, MARK, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five, probability):
+def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five, probability):
     """A memorized state that is a legal successor of P, drawn by its weight, with ``probability``."""
     initial = PI[I_INITIAL]
     targets = PI[I_TARGETS5] if five else PI[I_TARGETS6]
@@ -402,13 +444,16 @@ def _memorized_state(rng, S, T, TU, META, MARK, PI, GOOD, DIG, LEGOPT, BUF_W, BU
     if m == 0:
         return NONE
     if not rng.random() < probability:
+        _emit(EV, META, EV_STATE_DECLINED, -1, -1, m, 0.0, 0.0, 0.0, 0.0)
         return NONE
-    return BUF_Q[_choice(rng, BUF_W, m, PI[I_GREEDY])]
+    j = _choice(rng, BUF_W, m, PI[I_GREEDY])
+    _emit(EV, META, EV_STATE_DRAWN, BUF_Q[j], -1, m, 0.0, 0.0, 0.0, BUF_W[j])
+    return BUF_Q[j]
 
 
 @njit(cache=True, inline="always")
-def _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRATCH):
-    """Free state generation (section 3.2, Steps 1-4), drawing as fggrl.fsg does."""
+def _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRATCH):
+    """Free state generation (section 3.2, Steps 1-4), drawing in the order of docs/kernel.md."""
     if not GOOD[v, p]:
         return NOT_GOOD
     base, p1, landing = SCRATCH[0], SCRATCH[1], SCRATCH[2]
@@ -426,7 +471,9 @@ def _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRAT
             base[i] = 0
             forced |= 1 << i
     n_targets = NTARGETS[v]
+    cycles = 0
     while True:
+        cycles += 1
         # Step 1: every leg that can support supports (landing legs at a random touchdown)
         code = base_code
         for i in range(LEGS):
@@ -453,11 +500,12 @@ def _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRAT
                         code += p1[i] * W[i]
         # Step 4: reject -1 and -2 states
         if GOOD[v, code]:
+            _emit(EV, META, EV_GENERATED, code, -1, cycles, 0.0, 0.0, 0.0, 0.0)
             return code
 
 
 @njit(cache=True, inline="always")
-def _fsg_every_legal(rng, p, v, DIG, LEGOPT):
+def _fsg_every_legal(rng, META, EV, p, v, DIG, LEGOPT):
     """The ablation of section 3.2 (fggrl.agents.fggrl_agent.EveryLegalSuccessor): one uniform draws
     among every legal successor of P at v, in the order of their codes (leg 1 is the leading digit, so
     the product of each leg's options in increasing order is that order)."""
@@ -482,36 +530,37 @@ def _fsg_every_legal(rng, p, v, DIG, LEGOPT):
                     code += t * W[i]
                     break
                 j -= 1
+    _emit(EV, META, EV_LEGAL_DRAWN, code, -1, n, 0.0, 0.0, 0.0, 0.0)
     return code
 
 
 @njit(cache=True, inline="always")
-def _choose(rng, S, T, TU, META, MARK, PF, PI, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES,
+def _choose(rng, S, T, TU, META, EV, MARK, PF, PI, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES,
             BUF_W, BUF_Q, SCRATCH, p, v, five, slowing):
     """P* and where it came from: fggrl.learning.Selector.six_legged, .slowdown and .five_legged.
     ``GOODSEL`` is GOOD, or every state under the every-legal-successor ablation (I_EVERY_LEGAL)."""
     q, source = NONE, SRC_FSG
     if not slowing:  # section 4.3: a slowdown step never uses the table
-        q = _memorized_transition(rng, S, T, TU, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, not five)
+        q = _memorized_transition(rng, S, T, TU, META, EV, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, not five)
         if q >= 0:
             source = SRC_TRANSITION
         elif q == NONE or five:  # six legs: a recalled transition that does not fit v goes to FSG
-            q = _memorized_state(rng, S, T, TU, META, MARK, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five,
+            q = _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five,
                                  PF[F_MSP5] if five else PF[F_MSP])
             if q >= 0:
                 source = SRC_STATE
     if q < 0:
         if PI[I_EVERY_LEGAL]:
-            q = _fsg_every_legal(rng, p, v, DIG, LEGOPT)
+            q = _fsg_every_legal(rng, META, EV, p, v, DIG, LEGOPT)
         else:
-            q = _fsg(rng, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, PF[F_RESTORE], SCRATCH)
+            q = _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, PF[F_RESTORE], SCRATCH)
         source = SRC_FSG
     return q, source
 
 
 # --- rewards (section 4.1, Eq. 1; section 5, Eq. 5) ---------------------------------------------------
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def reward_eq1(margin, v_used, v_commanded, nominal, slowdown):
     """Eq. (1), fggrl.learning.reward_eq1: r_sm from the six-legged margin against the nominal 7 cm."""
     if v_used != v_commanded:
@@ -520,13 +569,18 @@ def reward_eq1(margin, v_used, v_commanded, nominal, slowdown):
     return x - 1.0 if margin >= nominal else x - 1.5
 
 
+@njit(cache=True)
+def blend(reward, margin, min_margin, nominal, weight):
+    """Section 8's blend of a stood five-legged step's reward with the model's margin of P(n+1): the reward
+    times (1 - w) + w * s, s the margin from the minimum (0) to the nominal margin (1), clipped to [-1, 1]
+    (-1 without support on a side: a NaN margin)."""
+    s = max(-1.0, min(1.0, (margin - min_margin) / (nominal - min_margin))) if margin == margin else -1.0
+    return reward * ((1.0 - weight) + weight * s)
+
+
 @njit(cache=True, inline="always")
 def reward_stood_five(margin, PF, PI):
-    """Eq. (5) for a stood five-legged step, or section 8's blend (fggrl.learning.reward_stood_five)."""
-    r = PF[F_STABLE]
+    """Eq. (5) for a stood five-legged step (1), or section 8's blend (the reading five_legged_reward)."""
     if PI[I_BLENDED]:
-        lo, nominal = PF[F_ROBOT_MIN_MARGIN], PF[F_NOMINAL]
-        x = max(-1.0, min(1.0, (margin - lo) / (nominal - lo))) if margin == margin else -1.0
-        w = PF[F_BLEND_WEIGHT]
-        r = r * ((1.0 - w) + w * x)
-    return r
+        return blend(PF[F_STABLE], margin, PF[F_ROBOT_MIN_MARGIN], PF[F_NOMINAL], PF[F_BLEND_WEIGHT])
+    return PF[F_STABLE]

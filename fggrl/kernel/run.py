@@ -19,15 +19,15 @@ import numpy as np
 
 from fggrl.kernel import cache
 
-_WHERE = cache.prepare()  # before numba is imported
+_WHERE = cache.prepare()  # (fggrl.kernel has done it; this gives the folder)
 
 from fggrl.batch.summary import EpisodeSummary, FiveLegged  # noqa: E402
 from fggrl.episode import SOURCES, Setup, StepRecord  # noqa: E402
-from fggrl.fsg import NotGood  # noqa: E402
 from fggrl.learning import INITIAL, eq3_weights  # noqa: E402
 from fggrl.model.geometry import EPS  # noqa: E402
 from fggrl.model.state import DIGITS, LEGS, N_STATES, SPEEDS  # noqa: E402
 from fggrl.model.stepping import landing_targets, leg_options  # noqa: E402
+from fggrl.model.tables import neighbourhood_violations  # noqa: E402
 from fggrl.specs.learning import (PU, Draw, Evaporation, FiveLeggedReward, FiveLeggedStart,  # noqa: E402
                                   FiveLeggedSuccess, HistoryAtReset, MemorizedStates, NegativeRewardScale, Order,
                                   StateWeight, SuccessMargin)
@@ -76,7 +76,8 @@ def _criterion(epoch, readings) -> tuple[int, ...]:
 
 class KernelSetup:
     """One setup and its machines as the kernel's arrays (built once per setup and process); ``machines``
-    is a leg machine and a supervisor compiled by fggrl.runtime.compile (CompiledMachines).
+    is a leg machine and a supervisor compiled by fggrl.runtime.compile (CompiledMachines), or None for
+    the rules alone (fggrl.kernel.learner, which the event-driven runtime drives).
 
     ``every_legal``: the ablation of section 3.2 that fggrl.agents.fggrl_agent names ``"legal"`` (free
     state generation draws among every legal successor; any legal successor may be recalled)."""
@@ -92,7 +93,7 @@ class KernelSetup:
         for v in SPEEDS:
             self.good[v] = np.frombuffer(tables.good_lookup[v], dtype=np.uint8)
         self.good_sel = np.ones_like(self.good) if every_legal else self.good  # candidates allowed on six legs
-        self.leg_moves = machines.leg_moves(rule)
+        self.leg_moves = machines.leg_moves(rule) if machines is not None else None
         self.digits = np.ascontiguousarray(DIGITS, dtype=np.int64)
         self.legopt = np.zeros((max(SPEEDS) + 1, 6, 6), dtype=np.uint8)
         self.targets = np.zeros((max(SPEEDS) + 1, 5), dtype=np.int64)
@@ -103,9 +104,7 @@ class KernelSetup:
             t = landing_targets(v, rule)
             self.targets[v, :len(t)], self.ntargets[v] = t, len(t)
         self.lift = np.array((0.0,) + tuple(L.fsg.lift_probability), dtype=np.float64)
-        from fggrl.fsg import _VIOLATES
-
-        self.violates = np.array(_VIOLATES, dtype=np.uint8)
+        self.violates = neighbourhood_violations().astype(np.uint8)
         self.six_margin = np.ascontiguousarray(tables.margin, dtype=np.float64)
         self.epochs = np.array([(e.first_step, e.last_step, e.speed, e.keep_speed_until_first_fall)
                                 for e in exp.epochs], dtype=np.int64)
@@ -133,7 +132,8 @@ class KernelSetup:
         pi[k.I_FROM_INITIAL], pi[k.I_FALL_REWARD] = FROM_INITIAL[r.five_legged_start], bool(r.fall_distributes_reward)
         pi[k.I_CLEAR_AT_RESET], pi[k.I_N_STEPS], pi[k.I_INITIAL] = CLEAR[r.history_at_reset], n_steps, INITIAL
         pi[k.I_BLENDED] = BLENDED[r.five_legged_reward]
-        pi[k.I_EVERY_LEGAL], pi[k.I_MAX_EVENTS] = bool(every_legal), machines.supervisor.max_events
+        pi[k.I_EVERY_LEGAL] = bool(every_legal)
+        pi[k.I_MAX_EVENTS] = machines.supervisor.max_events if machines is not None else 0
         self.pi = pi
         self.criteria = np.array([_criterion(e, r) for e in exp.criteria], dtype=np.int64).reshape(-1, j.C_MODE + 1)
         self.criteria_margin = np.array([e.success.margin_cm or 0.0 for e in exp.criteria], dtype=np.float64)
@@ -160,7 +160,7 @@ class KernelSetup:
             n = interpreter.run_episode(rng, *self.machines.supervisor.arrays, self.leg_moves, self.epochs,
                                         self.epoch_margins, self.six_margin, self.good, self.good_sel, self.digits,
                                         self.legopt, self.targets, self.ntargets, self.lift, self.violates,
-                                        self.weights, self.pf, self.pi, w.S, w.T, w.TU, w.FREE, w.META, w.MARK,
+                                        self.weights, self.pf, self.pi, w.S, w.T, w.TU, w.FREE, w.META, w.EV, w.MARK,
                                         w.HIST, w.BUF_W, w.BUF_Q, w.SCRATCH, w.R, w.RF, w.CTX, w.LEGSTATE, w.ERR)
             if n >= 0 or w.ERR[c.X_CODE] != c.E_FULL:
                 break
@@ -183,7 +183,7 @@ class KernelSetup:
         if code == c.E_LIVELOCK:
             return MachineLivelock.at(sup.path, step, sup.max_events, sup.leaves[leaf], sup.triggers[trigger])
         if code == c.E_NOT_GOOD:
-            return NotGood(f"free state generation needs a state good at v={int(err[c.X_V])}")
+            return k.NotGood(f"free state generation needs a state good at v={int(err[c.X_V])}")
         if code == c.E_MOVE_REFUSED:
             v = int(err[c.X_V])
             return MoveRefused.at(int(err[c.X_LEG]), c.LEG_MOVES[int(err[c.X_MOVE])], int(err[c.X_FROM]),
@@ -230,12 +230,13 @@ class KernelSetup:
 class Workspace:
     """The table, history and record arrays of one episode, reused episode after episode."""
 
-    def __init__(self, capacity: int, history: int, criteria: int):
+    def __init__(self, capacity: int, history: int, criteria: int, events: int = 1):
         self.S = np.zeros((N_STATES, 5), dtype=np.int32)
         self.T = np.zeros((capacity, 4), dtype=np.int32)
         self.TU = np.zeros(capacity)
         self.FREE = np.zeros(capacity, dtype=np.int32)
-        self.META = np.zeros(8, dtype=np.int64)
+        self.META = np.zeros(k.N_META, dtype=np.int64)
+        self.EV = np.zeros((events, 8))  # what the rules did, for the runtime's log (fggrl.kernel.learner)
         self.META[k.OUT_HEAD] = -1
         self.MARK = np.zeros(N_STATES, dtype=np.int64)
         self.HIST = np.zeros((history, 2), dtype=np.int64)

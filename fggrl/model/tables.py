@@ -48,6 +48,14 @@ def rule_of_neighbourhood() -> np.ndarray:
     return ~(lifted & np.roll(lifted, -1, axis=1)).any(axis=1)
 
 
+def neighbourhood_violations() -> np.ndarray:
+    """For each bit mask of lifted legs (bit i: leg i + 1), whether it breaks the rule of neighbourhood: the
+    lookup free state generation's Step 3 restores legs against (section 3.2)."""
+    rn = rule_of_neighbourhood()
+    codes = [sum((RETURN if m >> i & 1 else 1) * 6 ** (5 - i) for i in range(6)) for m in range(64)]
+    return ~rn[codes]
+
+
 @dataclass(frozen=True)
 class SpeedClasses:
     """The classification of section 3.1 at one speed: -1, -2, -3 states and good states."""

@@ -18,18 +18,17 @@ from dataclasses import dataclass
 from fggrl.backends.base import Iteration, RobotBackend
 from fggrl.episode import Setup, StepRecord
 from fggrl.errors import MachineLivelock, MachineStuck
-from fggrl.fsg import NotGood
-from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1, reward_eq5, reward_stood_five
+from fggrl.kernel.learner import Learner, NotGood
 from fggrl.log import topics
-from fggrl.model.state import RETURN, decode
+from fggrl.model.state import INITIAL_STATE, RETURN, decode, encode
 from fggrl.model.stepping import touchdown_of
-from fggrl.rng import uniforms_for
 from fggrl.runtime.leg import Leg
 from fggrl.runtime.machines import MachineSpec, build_machine
 from fggrl.runtime.registry import Registry
 from fggrl.specs.experiment import Epoch
 from fggrl.specs.learning import FiveLeggedStart
 
+INITIAL = encode(INITIAL_STATE)
 SUPERVISOR = Registry("supervisor", "the robot: iteration cycle, speed command, five-legged cycle (sections 4-5)")
 
 
@@ -46,7 +45,7 @@ class StepContext:
     """What the supervisor's actions and guards pass to each other: the one place of an episode's state
     between two transitions (the model holds the specs, the table and the machines, nothing per step)."""
 
-    p: int = INITIAL  # P(n), the state the robot stands at
+    p: int = encode(INITIAL_STATE)  # P(n), the state the robot stands at
     five: bool = False  # the robot has fallen once: five-legged walking (section 5)
     v_cmd: int | None = None  # the commanded speed
     epoch: Epoch | None = None
@@ -72,10 +71,9 @@ class Supervisor:
         self.setup, self.tables, self.L, self.backend, self.episode = setup, tables, L, backend, episode
         self.rule = setup.robot.landing_rule
         self.emit, self.logging = emit or _ignore, emit is not None
-        self.table = UtilityTable(L, sink=self._utility_event if self.logging else None)
-        self.select = Selector(tables, L, self.table, uniforms_for(seed), setup.successor_sets)
-        if self.logging:
-            self.select.trace = []
+        # the rules of sections 3.2-5, compiled (the machine interpreter's own), with their events for the log
+        self.learner = Learner(setup, seed, self._candidate if self.logging else None,
+                               self._utility_event if self.logging else None)
         self._six_margin = tables.margins_with_deficient(())[1]
         self._good = tables.good_lookup
         self._from_initial = L.readings.five_legged_start is FiveLeggedStart.FROM_INITIAL
@@ -143,14 +141,9 @@ class Supervisor:
                                    "to": _state(dst), "before": before, "after": after, "factor": factor,
                                    "reward": reward, "weight": weight, "reason": reason})
 
-    def _candidates(self) -> None:
-        trace = self.select.trace
-        if trace:
-            where = self._where()
-            for state, origin, taken, reason, cycles, weight in trace:
-                self.emit(topics.CANDIDATE, {**where, "candidate": _state(state), "origin": origin, "taken": taken,
-                                             "reason": reason, "fsg_cycles": cycles, "weight": weight})
-            trace.clear()
+    def _candidate(self, state, origin, taken, reason, cycles, weight) -> None:
+        self.emit(topics.CANDIDATE, {**self._where(), "candidate": _state(state), "origin": origin, "taken": taken,
+                                     "reason": reason, "fsg_cycles": cycles, "weight": weight})
 
     def _reward(self, r: float, equation: str, margin) -> None:
         self.emit(topics.REWARD, {"episode": self.episode, "step": self.ctx.step, "reward": r, "equation": equation,
@@ -167,7 +160,7 @@ class Supervisor:
         five, ctx = legs == "five", self.ctx
         rec = StepRecord(self.episode, ctx.step, ctx.epoch.name, legs, ctx.p, nxt, ctx.v_cmd, ctx.v, source,
                          ctx.margins[nxt], r, ctx.attempts if five else 1, ctx.falls if five else 0,
-                         self.table.n_memorized_states(five), self.table.n_transitions)
+                         self.learner.n_memorized_states(five), self.learner.n_transitions)
         self.records.append(rec)
         if self.logging:
             self.emit(topics.STEP, rec.message())
@@ -241,15 +234,13 @@ class Supervisor:
     def choose_at_speed(self, ev) -> None:
         """Section 4.2: a memorized transition, a memorized state or free state generation at the commanded v."""
         self.ctx.mode, self.ctx.v = "six", self.ctx.v_cmd
-        self.ctx.q, self.ctx.source = self.select.six_legged(self.ctx.p, self.ctx.v)
-        self._candidates()
+        self.ctx.q, self.ctx.source = self.learner.six_legged(self.ctx.p, self.ctx.v)
 
     @SUPERVISOR.action
     def choose_slowdown(self, ev) -> None:
         """Section 4.3: free state generation at v = 1, never the table."""
         self.ctx.mode, self.ctx.v = "six", 1
-        self.ctx.q, self.ctx.source = self.select.slowdown(self.ctx.p)
-        self._candidates()
+        self.ctx.q, self.ctx.source = self.learner.slowdown(self.ctx.p)
 
     @SUPERVISOR.action
     def choose_five(self, ev) -> None:
@@ -257,10 +248,9 @@ class Supervisor:
         self.ctx.mode, self.ctx.v = "five", self.L.five_speed
         self.ctx.attempts += 1
         try:
-            self.ctx.q, self.ctx.source = self.select.five_legged(self.ctx.p)
+            self.ctx.q, self.ctx.source = self.learner.five_legged(self.ctx.p)
         except NotGood:  # free state generation has nothing to start from: give up at once
             self.ctx.q, self.ctx.attempts = None, self.L.attempts
-        self._candidates()
 
     @SUPERVISOR.action
     def command_touchdown(self, ev) -> None:
@@ -300,18 +290,18 @@ class Supervisor:
     def reward_six(self, ev) -> None:
         """Eq. (1) from the six-legged margin of P(n+1) (the robot does not know a leg failed), table update."""
         m = self._six_margin[self.ctx.q]
-        r = reward_eq1(m, self.ctx.v, self.ctx.v_cmd, self.setup.robot.nominal_margin_cm, self.L.slowdown_reward)
+        r = self.learner.reward_six(m, self.ctx.v, self.ctx.v_cmd)
         self._reward(r, "eq1", m)
-        self.table.end_of_iteration((self.ctx.p, self.ctx.q), r)
+        self.learner.end_of_iteration((self.ctx.p, self.ctx.q), r)
         self._step_to("six", self.ctx.q, r, self.ctx.source)
 
     @SUPERVISOR.action
     def reward_five(self, ev) -> None:
         """Step 2: the transition was stable, reward 1 (Eq. 5; or section 8's blend, a reading), table update."""
-        ctx, robot = self.ctx, self.setup.robot
-        r = reward_stood_five(ctx.margins[ctx.q], self.L, robot.min_margin_cm, robot.nominal_margin_cm)
+        ctx = self.ctx
+        r = self.learner.reward_stood_five(ctx.margins[ctx.q])
         self._reward(r, "eq5", ctx.margins[ctx.q])
-        self.table.end_of_iteration((ctx.p, ctx.q), r)
+        self.learner.end_of_iteration((ctx.p, ctx.q), r)
         self._step_to("five", ctx.q, r, ctx.source)
 
     @SUPERVISOR.action
@@ -321,9 +311,9 @@ class Supervisor:
             self.ctx.attempts = self.ctx.falls = 1
         else:
             self.ctx.falls += 1
-        self.table.remove_transition(self.ctx.p, self.ctx.q)
+        self.learner.remove_transition(self.ctx.p, self.ctx.q)
         if self._fall_reward:
-            self.table.fall_reward()
+            self.learner.fall_reward()
         if not self.ctx.five:
             self.ctx.five = True
             self._command_speed(self.ctx.epoch.speed, "fall: five-legged walking (section 5)")
@@ -351,9 +341,9 @@ class Supervisor:
     def give_up(self, ev) -> None:
         """Step 6: reward -1.5 over the history, clear it, stand at the initialisation state."""
         self.ctx.v = self.L.five_speed
-        r = reward_eq5(False, self.L)
+        r = self.L.give_up_reward  # Eq. (5): no stable transition found
         self._reward(r, "eq5", None)
-        self.table.end_of_iteration(None, r, reset=True)
+        self.learner.end_of_iteration(None, r, reset=True)
         self._step_to("five", INITIAL, r, "reset")
         self.backend.stand_up(decode(INITIAL))
         self._place(INITIAL)

@@ -8,7 +8,6 @@ from enum import StrEnum
 from pathlib import Path
 
 from fggrl.errors import SpecError
-from fggrl.fsg import FsgParams
 from fggrl.specs.paths import spec_path
 from fggrl.specs.schema import Field, ListOf, load
 
@@ -99,6 +98,14 @@ class FiveLeggedReward(StrEnum):  # the reward of a five-legged step the robot s
     EQ5 = "eq5"  # Eq. (5): 1, whatever the margin (section 5)
     BLENDED = "blended"  # section 8's future work: Eq. (5) blended with the model's margin (fggrl.learning)
 
+
+
+@dataclass(frozen=True)
+class FsgParams:
+    """Free state generation's probabilities (section 3.2)."""
+
+    lift_probability: tuple[float, ...]  # Step 2, for leg-states 1..5 (0.2 .. 0.6)
+    restore_probability: float  # Step 3 (0.5)
 
 @dataclass(frozen=True)
 class Readings:
