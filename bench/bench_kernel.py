@@ -1,7 +1,7 @@
 """Benchmark of the compiled episode kernel against the Python reference engine, side by side.
 
 Prints, as medians of repeated runs in this one process (so a busy machine slows both alike):
-  - per episode on one core: the Python engine (fggrl.batch.engine), the kernel alone, and the
+  - per episode on one core: the Python engine (tests/reference.py), the kernel alone, and the
     kernel with what a study adds (the compiled judge and summary, fggrl.kernel.judge), with ratios;
     CPU time (process_time) next to wall time, since other processes share the cores;
   - the compile cost: one episode in a fresh interpreter with an empty numba cache, then with the
@@ -45,6 +45,7 @@ def per_episode(repeats: int, n_kernel: int = 200, n_engine: int = 20) -> dict[s
     from fggrl.batch.summary import summarize
     from fggrl.episode import Setup
     from fggrl.kernel.run import KernelSetup
+    from fggrl.runtime.models import compiled
 
     setup = Setup.load()
     ks = KernelSetup(setup, None, compiled())

@@ -22,7 +22,8 @@ def cache_dir() -> Path:
 def prepare() -> Path:
     """Point numba at the cache directory (before the kernel's functions are defined) and return it."""
     where = cache_dir()
-    os.environ.setdefault("NUMBA_CACHE_DIR", str(where))
+    if not os.environ.get("NUMBA_CACHE_DIR"):  # unset or empty (numba would then write beside the sources)
+        os.environ["NUMBA_CACHE_DIR"] = str(where)
     numba = sys.modules.get("numba")
     if numba is not None:  # imported by someone else first: its config has read the environment already
         numba.config.CACHE_DIR = str(where)

@@ -34,15 +34,17 @@ RUNNER_TRIGGERS = ("start", "epoch", "step", "finish", "halt")
 NEEDED_TRIGGERS = ("start", "epoch", "step", "finish")  # halt is fired only to stop on an error
 (MI_N_TRIGGERS, MI_INITIAL, MI_LEG_INITIAL, MI_START, MI_EPOCH, MI_STEP, MI_FINISH, MI_HALT) = range(8)
 
-# --- the context of one step (fggrl.runtime.supervisor.StepContext), as an int64 array ------------------
+# --- the context of one step (fggrl.runtime.supervisor.StepContext), the legs' states and, when an episode
+# stops, why: one int64 array
 (C_LEAF, C_P, C_FIVE, C_VCMD, C_EPOCH, C_STEP, C_ATTEMPTS, C_FALLS, C_Q, C_SOURCE, C_V, C_MODE, C_FELL,
  C_ROW) = range(14)
-N_CTX = 14
+C_LEGS = 14  # CTX[C_LEGS + i]: leg i + 1's leg-state, as its leg machine has it
 MODE_NONE, MODE_SIX, MODE_FIVE = 0, 1, 2
 
 # --- how an episode ends --------------------------------------------------------------------------------
 OK = 0
 (E_STUCK, E_LIVELOCK, E_NOT_GOOD, E_MOVE_REFUSED, E_FULL) = range(1, 6)
-# ERR: int64[8], what the Python side needs to say what happened
-(X_CODE, X_LEAF, X_TRIGGER, X_STEP, X_LEG, X_MOVE, X_FROM, X_TO) = range(8)
+# CTX[X_*]: what the Python side needs to say what happened
+(X_CODE, X_LEAF, X_TRIGGER, X_STEP, X_LEG, X_MOVE, X_FROM, X_TO) = range(C_LEGS + 6, C_LEGS + 14)
 X_V = X_TRIGGER  # E_NOT_GOOD and E_MOVE_REFUSED: the speed (-1: none, a placement)
+N_CTX = X_TO + 1

@@ -56,7 +56,7 @@ class Learner:
 
     def _choose(self, p: int, v: int, five: bool, slowing: bool) -> tuple[int, str]:
         lay, w = self.lay, self.w
-        q, source = k._choose(self.rng, w.S, w.T, w.TU, w.META, w.EV, w.MARK, lay.pf, lay.pi, lay.good, lay.good_sel,
+        q, source = k._choose(self.rng, w.S, w.T, w.TU, w.META, w.EV, w.MARK, lay.pf, lay.pi, lay.good,
                               lay.digits, lay.legopt, lay.targets, lay.ntargets, lay.lift, lay.violates, w.BUF_W,
                               w.BUF_Q, w.SCRATCH, p, v, five, slowing)
         self._drain()

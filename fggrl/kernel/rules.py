@@ -63,13 +63,13 @@ W = np.array([6 ** (LEGS - 1 - i) for i in range(LEGS)], dtype=np.int64)
 
 @njit(cache=True, inline="always")
 def _emit(EV, META, kind, a, b, c, x0, x1, x2, x3):
-    """One event for the log, when logging (the runtime drains EV after each call)."""
-    if META[LOGGING]:
-        i = META[EV_LEN]
-        if i < EV.shape[0]:
-            EV[i, 0], EV[i, 1], EV[i, 2], EV[i, 3] = kind, a, b, c
-            EV[i, 4], EV[i, 5], EV[i, 6], EV[i, 7] = x0, x1, x2, x3
-        META[EV_LEN] = i + 1
+    """One event for the log (the runtime drains EV after each call). Every call site asks META[LOGGING]
+    first: a study never passes the arrays (numba counts the references of each array a call passes)."""
+    i = META[EV_LEN]
+    if i < EV.shape[0]:
+        EV[i, 0], EV[i, 1], EV[i, 2], EV[i, 3] = kind, a, b, c
+        EV[i, 4], EV[i, 5], EV[i, 6], EV[i, 7] = x0, x1, x2, x3
+    META[EV_LEN] = i + 1
 
 
 @njit(cache=True, inline="always")
@@ -160,7 +160,8 @@ def _remove_transition(S, T, TU, FREE, META, EV, p, q):
     """A failed transition removed at once (section 5, Step 3)."""
     k = _find(S, T, p, q)
     if k >= 0:
-        _emit(EV, META, EV_REMOVE_TRANSITION, p, q, REASON_FALL, TU[k], 0.0, 0.0, 0.0)
+        if META[LOGGING]:
+            _emit(EV, META, EV_REMOVE_TRANSITION, p, q, REASON_FALL, TU[k], 0.0, 0.0, 0.0)
         _remove_slot(S, T, FREE, META, k)
 
 
@@ -192,7 +193,8 @@ def _evaporate(S, T, TU, META, EV, HIST, PF, PI, tp, tq):
                 TU[k] *= f
             k = T[k, T_NEXT]
         p = S[p, NEXT]
-    _emit(EV, META, EV_EVAPORATE, -1, -1, 0, f, 0.0, 0.0, 0.0)
+    if META[LOGGING]:
+        _emit(EV, META, EV_EVAPORATE, -1, -1, 0, f, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -218,7 +220,8 @@ def _distribute(S, T, TU, META, EV, HIST, WEIGHTS, PF, PI, reward):
         elif new > hi:
             new = hi
         TU[k] = new
-        _emit(EV, META, EV_REWARD, HIST[i, 0], HIST[i, 1], 0, u, new, reward, w)
+        if META[LOGGING]:
+            _emit(EV, META, EV_REWARD, HIST[i, 0], HIST[i, 1], 0, u, new, reward, w)
 
 
 @njit(cache=True, inline="always")
@@ -237,7 +240,8 @@ def _eliminate(S, T, TU, FREE, META, EV, PF, initial, BUF_Q, BUF_W):
             if TU[k] >= lo_t:
                 total += TU[k]
             else:
-                _emit(EV, META, EV_REMOVE_TRANSITION, p, T[k, T_DST], REASON_BELOW_MIN, TU[k], 0.0, 0.0, 0.0)
+                if META[LOGGING]:
+                    _emit(EV, META, EV_REMOVE_TRANSITION, p, T[k, T_DST], REASON_BELOW_MIN, TU[k], 0.0, 0.0, 0.0)
                 if S[p, COUNT] == 1:  # its last transition: the state goes with it, unsaid
                     _remove_state(S, T, FREE, META, p)
                     break
@@ -250,7 +254,8 @@ def _eliminate(S, T, TU, FREE, META, EV, PF, initial, BUF_Q, BUF_W):
                 dead += 1
         p = nxt
     for j in range(dead):
-        _emit(EV, META, EV_REMOVE_STATE, BUF_Q[j], -1, 0, BUF_W[j], 0.0, 0.0, 0.0)
+        if META[LOGGING]:
+            _emit(EV, META, EV_REMOVE_STATE, BUF_Q[j], -1, 0, BUF_W[j], 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -271,18 +276,21 @@ def _end_of_iteration(S, T, TU, FREE, META, EV, HIST, WEIGHTS, PF, PI, BUF_Q, BU
         _evaporate(S, T, TU, META, EV, HIST, PF, PI, tp, tq)
     if tp >= 0 and PI[I_INIT_BEFORE] and _find(S, T, tp, tq) < 0:
         _add(S, T, TU, FREE, META, tp, tq, PF[F_INITIAL])
-        _emit(EV, META, EV_INITIALISE, tp, tq, 0, 0.0, PF[F_INITIAL], 0.0, 0.0)
+        if META[LOGGING]:
+            _emit(EV, META, EV_INITIALISE, tp, tq, 0, 0.0, PF[F_INITIAL], 0.0, 0.0)
     _distribute(S, T, TU, META, EV, HIST, WEIGHTS, PF, PI, reward)
     if tp >= 0 and not PI[I_INIT_BEFORE] and _find(S, T, tp, tq) < 0:
         _add(S, T, TU, FREE, META, tp, tq, PF[F_INITIAL])
-        _emit(EV, META, EV_INITIALISE, tp, tq, 0, 0.0, PF[F_INITIAL], 0.0, 0.0)
+        if META[LOGGING]:
+            _emit(EV, META, EV_INITIALISE, tp, tq, 0, 0.0, PF[F_INITIAL], 0.0, 0.0)
     if not PI[I_EVAP_BEFORE]:
         _evaporate(S, T, TU, META, EV, HIST, PF, PI, tp, tq)
     _eliminate(S, T, TU, FREE, META, EV, PF, PI[I_INITIAL], BUF_Q, BUF_W)
     if reset and PI[I_CLEAR_AT_RESET]:
         META[H_LEN] = 0
         META[H_START] = 0
-        _emit(EV, META, EV_CLEAR_HISTORY, -1, -1, 0, 0.0, 0.0, 0.0, 0.0)
+        if META[LOGGING]:
+            _emit(EV, META, EV_CLEAR_HISTORY, -1, -1, 0, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -366,7 +374,8 @@ def _memorized_transition(rng, S, T, TU, META, EV, PI, GOOD, DIG, LEGOPT, BUF_W,
     j = _choice(rng, BUF_W, n, PI[I_GREEDY])
     q = BUF_Q[j]
     fits = _is_successor(DIG, LEGOPT, p, q, v) and ((not good_only) or GOOD[v, q] != 0)
-    _emit(EV, META, EV_RECALLED, q, -1, 1 if fits else 0, 0.0, 0.0, 0.0, BUF_W[j])
+    if META[LOGGING]:
+        _emit(EV, META, EV_RECALLED, q, -1, 1 if fits else 0, 0.0, 0.0, 0.0, BUF_W[j])
     return q if fits else REFUSED
 
 
@@ -403,7 +412,7 @@ def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W
     n = 0
     # the memorized states (each once), then those that are legal successors of P
     MARK[initial] = stamp
-    if _is_successor(DIG, LEGOPT, p, initial, v) and (five or GOOD[v, initial] != 0):
+    if _is_successor(DIG, LEGOPT, p, initial, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, initial] != 0):
         BUF_Q[n] = initial
         n += 1
     s = META[OUT_HEAD]
@@ -414,13 +423,13 @@ def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W
                 q = T[k, T_DST]
                 if MARK[q] != stamp:
                     MARK[q] = stamp
-                    if _is_successor(DIG, LEGOPT, p, q, v) and (five or GOOD[v, q] != 0):
+                    if _is_successor(DIG, LEGOPT, p, q, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, q] != 0):
                         BUF_Q[n] = q
                         n += 1
                 k = T[k, T_NEXT]
         elif MARK[s] != stamp:
             MARK[s] = stamp
-            if _is_successor(DIG, LEGOPT, p, s, v) and (five or GOOD[v, s] != 0):
+            if _is_successor(DIG, LEGOPT, p, s, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, s] != 0):
                 BUF_Q[n] = s
                 n += 1
         s = S[s, NEXT]
@@ -444,10 +453,12 @@ def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W
     if m == 0:
         return NONE
     if not rng.random() < probability:
-        _emit(EV, META, EV_STATE_DECLINED, -1, -1, m, 0.0, 0.0, 0.0, 0.0)
+        if META[LOGGING]:
+            _emit(EV, META, EV_STATE_DECLINED, -1, -1, m, 0.0, 0.0, 0.0, 0.0)
         return NONE
     j = _choice(rng, BUF_W, m, PI[I_GREEDY])
-    _emit(EV, META, EV_STATE_DRAWN, BUF_Q[j], -1, m, 0.0, 0.0, 0.0, BUF_W[j])
+    if META[LOGGING]:
+        _emit(EV, META, EV_STATE_DRAWN, BUF_Q[j], -1, m, 0.0, 0.0, 0.0, BUF_W[j])
     return BUF_Q[j]
 
 
@@ -500,7 +511,8 @@ def _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, rest
                         code += p1[i] * W[i]
         # Step 4: reject -1 and -2 states
         if GOOD[v, code]:
-            _emit(EV, META, EV_GENERATED, code, -1, cycles, 0.0, 0.0, 0.0, 0.0)
+            if META[LOGGING]:
+                _emit(EV, META, EV_GENERATED, code, -1, cycles, 0.0, 0.0, 0.0, 0.0)
             return code
 
 
@@ -530,22 +542,24 @@ def _fsg_every_legal(rng, META, EV, p, v, DIG, LEGOPT):
                     code += t * W[i]
                     break
                 j -= 1
-    _emit(EV, META, EV_LEGAL_DRAWN, code, -1, n, 0.0, 0.0, 0.0, 0.0)
+    if META[LOGGING]:
+        _emit(EV, META, EV_LEGAL_DRAWN, code, -1, n, 0.0, 0.0, 0.0, 0.0)
     return code
 
 
 @njit(cache=True, inline="always")
-def _choose(rng, S, T, TU, META, EV, MARK, PF, PI, GOOD, GOODSEL, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES,
+def _choose(rng, S, T, TU, META, EV, MARK, PF, PI, GOOD, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES,
             BUF_W, BUF_Q, SCRATCH, p, v, five, slowing):
-    """P* and where it came from: fggrl.learning.Selector.six_legged, .slowdown and .five_legged.
-    ``GOODSEL`` is GOOD, or every state under the every-legal-successor ablation (I_EVERY_LEGAL)."""
+    """P* and where it came from (section 4.2 on six legs, 4.3 slowing down, section 5 Step 1 on five).
+    Under the every-legal-successor ablation (I_EVERY_LEGAL) any legal successor is a candidate on six legs."""
     q, source = NONE, SRC_FSG
     if not slowing:  # section 4.3: a slowdown step never uses the table
-        q = _memorized_transition(rng, S, T, TU, META, EV, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, not five)
+        q = _memorized_transition(rng, S, T, TU, META, EV, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v,
+                                  not five and not PI[I_EVERY_LEGAL])
         if q >= 0:
             source = SRC_TRANSITION
         elif q == NONE or five:  # six legs: a recalled transition that does not fit v goes to FSG
-            q = _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOODSEL, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five,
+            q = _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five,
                                  PF[F_MSP5] if five else PF[F_MSP])
             if q >= 0:
                 source = SRC_STATE

@@ -92,7 +92,6 @@ class KernelSetup:
         self.good = np.zeros((max(SPEEDS) + 1, N_STATES), dtype=np.uint8)
         for v in SPEEDS:
             self.good[v] = np.frombuffer(tables.good_lookup[v], dtype=np.uint8)
-        self.good_sel = np.ones_like(self.good) if every_legal else self.good  # candidates allowed on six legs
         self.leg_moves = machines.leg_moves(rule) if machines is not None else None
         self.digits = np.ascontiguousarray(DIGITS, dtype=np.int64)
         self.legopt = np.zeros((max(SPEEDS) + 1, 6, 6), dtype=np.uint8)
@@ -158,11 +157,11 @@ class KernelSetup:
             rng = np.random.Generator(np.random.PCG64(seed))
             w = self.work
             n = interpreter.run_episode(rng, *self.machines.supervisor.arrays, self.leg_moves, self.epochs,
-                                        self.epoch_margins, self.six_margin, self.good, self.good_sel, self.digits,
+                                        self.epoch_margins, self.six_margin, self.good, self.digits,
                                         self.legopt, self.targets, self.ntargets, self.lift, self.violates,
                                         self.weights, self.pf, self.pi, w.S, w.T, w.TU, w.FREE, w.META, w.EV, w.MARK,
-                                        w.HIST, w.BUF_W, w.BUF_Q, w.SCRATCH, w.R, w.RF, w.CTX, w.LEGSTATE, w.ERR)
-            if n >= 0 or w.ERR[c.X_CODE] != c.E_FULL:
+                                        w.HIST, w.BUF_W, w.BUF_Q, w.SCRATCH, w.R, w.RF, w.CTX)
+            if n >= 0 or w.CTX[c.X_CODE] != c.E_FULL:
                 break
             self._capacity *= 2  # a machine that records more than a step per step: again, with room
             self._local.work = None
@@ -171,11 +170,11 @@ class KernelSetup:
             if not warm:
                 cache.mark_warm(_WHERE)
         if n < 0:
-            raise self._error(w.ERR)
+            raise self._error(w.CTX)
         return n, w.R, w.RF
 
     def _error(self, err: np.ndarray) -> Exception:
-        """The exception the event-driven runtime raises where the interpreter stopped (ERR)."""
+        """The exception the event-driven runtime raises where the interpreter stopped (CTX[X_*])."""
         sup = self.machines.supervisor
         code, leaf, trigger, step = (int(err[x]) for x in (c.X_CODE, c.X_LEAF, c.X_TRIGGER, c.X_STEP))
         if code == c.E_STUCK:
@@ -247,9 +246,7 @@ class Workspace:
         self.RF = np.zeros((capacity, 2))
         self.O = np.zeros((criteria, j.N_OUT), dtype=np.int64)  # the compiled judge's output
         self.OF = np.zeros(criteria)
-        self.CTX = np.zeros(c.N_CTX, dtype=np.int64)  # the interpreter's step context and leg states
-        self.LEGSTATE = np.zeros(LEGS, dtype=np.int64)
-        self.ERR = np.zeros(8, dtype=np.int64)  # where and why an episode stopped
+        self.CTX = np.zeros(c.N_CTX, dtype=np.int64)  # the interpreter's step context, leg states, why it stopped
 
 
 _COMPILED = False
