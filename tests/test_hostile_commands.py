@@ -6,15 +6,14 @@ shared types of fggrl.arguments); values in files when the file is loaded (machi
 
 import os
 import re
-import time
 from pathlib import Path
 
 import pytest
 
 from fggrl.cli import main
 from fggrl.specs.paths import MACHINES_DIR, SPECS_DIR
+from work import no_work
 
-AT_ONCE = 10  # seconds: refused before any work (a loaded machine is slow to import)
 BIG = str(10**12)
 
 
@@ -34,18 +33,16 @@ def children() -> set[int]:
 
 def refused(capsys, argv, *named: str, code: int = 2) -> str:
     """Run ``fggrl argv`` in this process: ``code``, one line on stderr naming each of ``named``, nothing on
-    stdout, at once, no child left. The line."""
+    stdout, before any work (tests/work.py), no child left. The line."""
     before = children()
-    t0 = time.perf_counter()
-    got = main([str(a) for a in argv])
-    seconds = time.perf_counter() - t0
+    with no_work():
+        got = main([str(a) for a in argv])
     out, err = capsys.readouterr()
     assert got == code, err
     assert err.count("\n") == 1 and "Traceback" not in err, err
     assert out == "", out
     for n in named:
         assert n in err, err
-    assert seconds < AT_ONCE, f"refused after {seconds:.1f} s"
     assert children() <= before
     return err.strip()
 

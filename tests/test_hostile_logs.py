@@ -277,20 +277,23 @@ COMMANDS = [["log", "info"], ["log", "export", "--topic", STEP, "--csv"], ["chec
 def test_a_fifo_given_as_a_log(tmp_path, capsys, command):
     fifo = tmp_path / "fifo.mcap"
     os.mkfifo(fifo)
-    done = threading.Event()
+    done, opened = threading.Event(), []
 
-    def unblock():  # should the command open the FIFO and wait for a writer, give it one, so the test fails
-        if not done.wait(10):
-            with open(fifo, "wb"):
-                pass
+    def unblock():  # should the command open the FIFO, waiting for a writer, be one: it is seen, and it ends
+        while not done.wait(0.02):
+            try:
+                fd = os.open(fifo, os.O_WRONLY | os.O_NONBLOCK)  # (ENXIO while no reader has the FIFO open)
+            except OSError:
+                continue
+            opened.append(True)
+            os.close(fd)
 
     threading.Thread(target=unblock, daemon=True).start()
-    t = time.monotonic()
     try:
         err = refused(capsys, 2, *command, fifo)
     finally:
         done.set()
-    assert "is a FIFO, not a log file" in err and time.monotonic() - t < 5
+    assert "is a FIFO, not a log file" in err and not opened, err
 
 
 def test_a_fifo_given_as_a_log_to_the_program(tmp_path):

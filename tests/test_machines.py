@@ -13,6 +13,7 @@ from fggrl.runtime.machines import build_machine, load_machine
 from fggrl.runtime.render import to_mermaid, to_text
 from fggrl.runtime.supervisor import SUPERVISOR, Supervisor
 from fggrl.specs.paths import MACHINES_DIR
+from work import lines_run
 
 MOVES = ("support", "lift", "stay", "land")
 
@@ -280,12 +281,11 @@ def _chain(n: int, dests: str = "") -> str:
 
 
 def test_a_large_machine_loads_in_linear_time(tmp_path):
-    import time
-
-    path = _write(tmp_path, _chain(4000))  # about 350 kB, below the 1 MiB of any spec
-    t0 = time.perf_counter()
-    assert len(load_machine(path).leaves()) == 4001
-    assert time.perf_counter() - t0 < 5  # ~1 s; over 30 s while each source scanned every state
+    small, large = _write(tmp_path, _chain(500), "small.toml"), _write(tmp_path, _chain(2000), "large.toml")
+    assert len(load_machine(large).leaves()) == 2001
+    work = [lines_run(lambda p=p: load_machine(p)) for p in (small, large)]
+    # four times the states, about four times the lines (4.0 here); sixteen while each source scanned every state
+    assert work[1] < 5 * work[0], work
 
 
 def test_entries_standing_for_too_many_pairs_are_refused(tmp_path):

@@ -223,7 +223,7 @@ def test_faults_raise_one_line_and_stop_safely(robot, hw, rig, fault, expect, re
     if released:
         assert "servos released" in msg
     if fault.garbage_after is not None:  # the board still acts on what it gets: servos off now
-        deadline = time.monotonic() + 1
+        deadline = time.monotonic() + 30  # (a wait, not a limit: a loaded machine takes its time)
         while board.state()["off"] != list(range(32)) and time.monotonic() < deadline:
             time.sleep(0.01)
         assert board.state()["off"] == list(range(32))

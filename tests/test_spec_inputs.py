@@ -4,7 +4,6 @@ values that would livelock free state generation or eat the memory, paths that a
 
 import os
 import re
-import time
 
 import pytest
 
@@ -13,6 +12,7 @@ from fggrl.errors import SpecError
 from fggrl.specs import learning as learning_spec
 from fggrl.specs.paths import SPECS_DIR
 from fggrl.specs.schema import MAX_BYTES, MAX_DEPTH
+from work import no_work
 
 ROBOT = (SPECS_DIR / "ea308.toml").read_text()
 LEARNING = (SPECS_DIR / "learning.toml").read_text()
@@ -26,10 +26,9 @@ def sub(text: str, old: str, new: str) -> str:
 
 
 def one_line_error(capsys, argv, path, key: str, expect: str) -> None:
-    t0 = time.perf_counter()
-    code = main(argv)
+    with no_work():  # refused at load time, not after running
+        code = main(argv)
     err = capsys.readouterr().err
-    assert time.perf_counter() - t0 < 5, "refused at load time, not after running"
     assert code == 2, err
     assert err.count("\n") == 1 and "Traceback" not in err, err
     assert str(path) in err and expect in err, err
@@ -190,11 +189,10 @@ def test_spec_path_that_is_no_spec_is_one_line(tmp_path, capsys, case):
 def test_every_loader_refuses_a_path_that_is_no_spec(tmp_path, case, kind):
     make, expect = PATHS[case]
     path = make(tmp_path)
-    t0 = time.perf_counter()
-    with pytest.raises(SpecError) as err:
+    with pytest.raises(SpecError) as err:  # (a loader that waited on the FIFO for a writer would hang here)
         _loaders()[kind](path)
     msg = str(err.value)
-    assert time.perf_counter() - t0 < 1 and msg.startswith(str(path)) and expect in msg and "\n" not in msg, msg
+    assert msg.startswith(str(path)) and expect in msg and "\n" not in msg, msg
 
 
 @pytest.mark.parametrize("case", ["fifo", "symlink-loop", "deep-nesting", "huge-file"])
@@ -213,11 +211,10 @@ def test_machines_option_names_a_folder(tmp_path, capsys):
 
 @pytest.mark.parametrize("where,expect", [("/etc/passwd", "not a folder"), ("/proc/none/x", "cannot create")])
 def test_plots_folder_is_checked_before_the_run(capsys, where, expect):
-    t0 = time.perf_counter()
-    code = main(["montecarlo", "--episodes", "50", "--jobs", "1", "--plots", where])
+    with no_work():  # refused before 50 episodes run
+        code = main(["montecarlo", "--episodes", "50", "--jobs", "1", "--plots", where])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and expect in err and where in err
-    assert time.perf_counter() - t0 < 5  # refused before 50 episodes run
 
 
 def test_sweep_out_folder_is_checked_before_the_run(capsys):

@@ -1,10 +1,11 @@
 """Property (issue 11): whatever TOML every loader is fed -- random documents, random mutations of the
-shipped specs -- it returns a valid spec or raises a one-line SpecError naming the file, within a second;
-never another exception, never a hang."""
+shipped specs -- it returns a valid spec or raises a one-line SpecError naming the file, within a bounded amount of work
+(counted in lines run, tests/work.py: a loaded machine slows a load, never lengthens it); never another
+exception, never a hang."""
 
+import functools
 import json
 import math
-import time
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -13,6 +14,7 @@ from hypothesis import strategies as st
 from fggrl.errors import SpecError
 from fggrl.specs.paths import MACHINES_DIR, SPECS_DIR
 from fggrl.specs.schema import read_toml
+from work import lines_run
 
 
 def _loaders():
@@ -102,18 +104,29 @@ def mutated(draw, original: dict):
 ORIGINALS = {kind: read_toml(path) for kind, (_, path) in LOADERS.items()}
 
 
-def load_within_a_second(kind: str, folder, text: str):
+BUDGET = 20  # times the lines the shipped spec of the kind takes to load, at least 100,000
+
+
+def load_within_a_budget(kind: str, folder, text: str):
     """Write ``text`` where the shipped spec of ``kind`` would sit beside its neighbours, and load it."""
     load, shipped = LOADERS[kind]
     path = folder / shipped.name
     path.write_text(text)
-    t0 = time.perf_counter()
-    try:
-        load(path)
-    except SpecError as exc:
-        msg = str(exc)
-        assert msg.startswith(str(path)) and "\n" not in msg, msg
-    assert time.perf_counter() - t0 < 1.0, f"{kind}: load took {time.perf_counter() - t0:.2f} s"
+
+    def attempt():
+        try:
+            load(path)
+        except SpecError as exc:
+            msg = str(exc)
+            assert msg.startswith(str(path)) and "\n" not in msg, msg
+
+    lines_run(attempt, limit=max(100_000, BUDGET * shipped_lines(kind)))
+
+
+@functools.cache
+def shipped_lines(kind: str) -> int:
+    load, path = LOADERS[kind]
+    return lines_run(lambda: load(path))
 
 
 @pytest.fixture(scope="module")
@@ -129,14 +142,14 @@ SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[Healt
 @given(data=st.data())
 def test_random_documents_load_or_fail_in_one_line(folder, kind, data):
     text = toml_doc(data.draw(DOCS)) if data.draw(st.booleans()) else data.draw(st.text(max_size=60))
-    load_within_a_second(kind, folder, text)
+    load_within_a_budget(kind, folder, text)
 
 
 @pytest.mark.parametrize("kind", sorted(LOADERS))
 @SETTINGS
 @given(data=st.data())
 def test_mutated_specs_load_or_fail_in_one_line(folder, kind, data):
-    load_within_a_second(kind, folder, toml_doc(data.draw(mutated(ORIGINALS[kind]))))
+    load_within_a_budget(kind, folder, toml_doc(data.draw(mutated(ORIGINALS[kind]))))
 
 
 @pytest.mark.parametrize("kind", sorted(LOADERS))
