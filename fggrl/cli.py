@@ -56,7 +56,9 @@ def main(argv: list[str] | None = None) -> int:
         except SystemExit as exc:  # --help, --version, or a bad argument (said in one line)
             return exc.code if isinstance(exc.code, int) else 0
         command = f"fggrl {args.command}"
-        from fggrl import commands
+        from fggrl import commands, progress
+
+        progress.configure(json=getattr(args, "json", False), forced=getattr(args, "progress", False))
 
         commands.invocation[:] = sys.argv[1:] if argv is None else argv  # cited by every figure it writes
         return _run(args, command)

@@ -1,5 +1,7 @@
 """``fggrl run`` end to end: the log file, determinism, reproduction from the log alone, errors in one line."""
 
+import re
+
 import pytest
 from mcap.reader import make_reader
 
@@ -145,7 +147,7 @@ def test_serial_backend_needs_a_port(tmp_path, capsys):
 def test_progress_on_request(tmp_path, capsys):
     code, _ = _run(tmp_path, "progress", "--steps", "30", "--progress")
     err = capsys.readouterr().err
-    assert code == 0 and "\rstep 25/30" in err and err.endswith("\rstep 30/30\n")
+    assert code == 0 and re.search(r"\rrun: 100%.* 30/30 \[\d\d:\d\d<00:00, +[\d.]+steps/s\]\n$", err), err
 
 
 def test_a_robot_that_never_stands_up_is_a_fault_not_a_success(tmp_path, capsys, robot, fast_hardware_file):

@@ -65,8 +65,7 @@ def test_a_signal_stops_the_search_and_its_workers(tmp_path, signum, to_group, c
     lines = err.strip().splitlines()
     assert lines[-1].startswith("fggrl search: stopped by") and "resume" in lines[-1], err
     assert all("Traceback" not in line for line in lines), err
-    assert all(line.startswith(("fggrl search: stopped", "4/40", "8/40", "12/40", "16/40", "20/40", "24/40",
-                                "28/40", "32/40", "36/40")) for line in lines), err
+    assert lines == lines[-1:], err  # (no progress bar: stderr is not a terminal)
     deadline = time.time() + 5
     while any(_alive(w) for w in workers) and time.time() < deadline:
         time.sleep(0.05)

@@ -71,8 +71,11 @@ def processes():
         p.kill()
 
 
+BAR = re.compile(r"[\w :-]+: +\d+%\|")  # a frame of a progress bar (fggrl.progress)
+
+
 def last_line(err: str) -> str:
-    lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip() and not ln.startswith("step ")]
+    lines = [ln for ln in err.replace("\r", "\n").splitlines() if ln.strip() and not BAR.match(ln)]
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
 
@@ -90,7 +93,7 @@ def assert_stopped_log(path, signame: str) -> dict:
 def test_a_simulated_run_stops_on_the_signal_with_a_whole_log(tmp_path, processes, signum):
     out = tmp_path / "stopped.mcap"
     run = processes("run", "--steps", "20000", "--progress", "--no-plot", "--out", str(out))
-    run.wait_for(r"step 25/20000", "stderr")
+    run.wait_for(r" [1-9]\d+/20000 ", "stderr")  # the bar past step 10
     code, stdout, err = run.stop(signum)
     name = signal.Signals(signum).name
     line = last_line(err)

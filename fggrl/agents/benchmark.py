@@ -216,6 +216,7 @@ def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: in
     import time
     from fggrl.batch.runner import worker_pool
     from fggrl.episode import Setup
+    from fggrl.progress import track
 
     for a in agents:
         if a not in AGENTS:
@@ -239,9 +240,9 @@ def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: in
                  for s in action_sets for i in range(seeds)]
     if jobs > 1:
         with worker_pool(jobs) as pool:
-            done = list(pool.map(_job, jobs_args))
+            done = list(track(pool.map(_job, jobs_args), len(jobs_args), "runs", desc="benchmark"))
     else:
-        done = [_job(j) for j in jobs_args]
+        done = list(track((_job(j) for j in jobs_args), len(jobs_args), "runs", desc="benchmark"))
     scores: dict = {}
     curves: dict = {}
     for agent, aset, task, i, s, margins in sorted(done, key=lambda d: d[:4]):

@@ -66,6 +66,7 @@ def fggrl_learns(base, configs, episodes: int, seed: int, jobs: int) -> dict:
     """For each (leg, held): epoch E's successes over ``episodes`` episodes and the cycles learned."""
     from fggrl.batch.runner import worker_pool
     from fggrl.batch.stats import wilson
+    from fggrl.progress import track
     from fggrl.rng import episode_seeds
 
     tables = base.tables
@@ -74,11 +75,12 @@ def fggrl_learns(base, configs, episodes: int, seed: int, jobs: int) -> dict:
     size = 25
     work = [(base, leg, held, s, tuple(seeds[s:s + size])) for leg, held in configs
             for s in range(0, episodes, size)]
+    total = sum(len(w[-1]) for w in work)
     if jobs > 1:
         with worker_pool(jobs, method="fork") as pool:
-            done = list(pool.map(_episodes, work))
+            done = list(track(pool.map(_episodes, work), total, "episodes", desc="faults: FGGRL", size=len))
     else:
-        done = [_episodes(w) for w in work]
+        done = list(track((_episodes(w) for w in work), total, "episodes", desc="faults: FGGRL", size=len))
     by_config: dict = {}
     for (_, leg, held, _, _), summaries in zip(work, done):
         by_config.setdefault((leg, held), []).extend(summaries)
@@ -119,12 +121,13 @@ def run_faults(setup, episodes: int, seed: int, jobs: int, locked_episodes: int 
     if locked_episodes > 0:
         learned.update(fggrl_learns(setup, [(leg, s) for leg in range(1, LEGS + 1) for s in POSITIONS],
                                     locked_episodes, seed, jobs))
-    rows = []
-    for leg in range(1, LEGS + 1):
-        for held in (0,) + POSITIONS:
-            rows.append({"leg": leg, "failure": "lifted" if held == 0 else f"locked at {held}",
-                         "exact": exact(tables, leg, held, speed), "classic": classic(tables, leg, held, speed),
-                         "fggrl": learned.get((leg, held))})
+    from fggrl.progress import track
+
+    failures = [(leg, held) for leg in range(1, LEGS + 1) for held in (0,) + POSITIONS]
+    rows = list(track(({"leg": leg, "failure": "lifted" if held == 0 else f"locked at {held}",
+                        "exact": exact(tables, leg, held, speed), "classic": classic(tables, leg, held, speed),
+                        "fggrl": learned.get((leg, held))} for leg, held in failures),
+                      len(failures), "failures", desc="faults: exact optima"))
     return {"speed": speed, "episodes": episodes, "locked_episodes": locked_episodes, "seed": seed,
             "specs": dict(setup.paths), "rows": rows}
 

@@ -14,6 +14,7 @@ from fggrl.batch.engine import run_episode
 from fggrl.batch.summary import cycle_start
 from fggrl.episode import Setup, epoch_records, epoch_succeeded
 from fggrl.model.state import decode
+from fggrl.progress import track
 from fggrl.rng import episode_seeds
 
 WINDOW = 10  # section 6: "in the last ten steps"
@@ -60,8 +61,9 @@ def count_dips(setup: Setup, episodes: int, seed: int) -> Dips:
     """The tallies of ``episodes`` episodes of run seed ``seed`` (episode i: SeedSequence(seed).spawn(N)[i])."""
     epochs = {e.name: e for e in setup.experiment.epochs}
     out = Dips(episodes, seed, setup.paths.get("learning", ""))
-    for i, s in enumerate(episode_seeds(seed, episodes)):
-        records = run_episode(setup, s, i)
+    seeds = episode_seeds(seed, episodes)
+    for i, records in enumerate(track((run_episode(setup, s, i) for i, s in enumerate(seeds)), episodes,
+                                      "episodes", desc="dips")):
         for k in "AC":
             epoch = epochs[k]
             tail = epoch_records(records, epoch)[-WINDOW:]

@@ -33,6 +33,7 @@ from typing import Callable, Iterator
 from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
 from fggrl.errors import UsageError
+from fggrl.progress import Bar
 from fggrl.rng import episode_seed
 from fggrl.signals import STOP_SIGNALS, Terminated, note_arrival
 
@@ -267,28 +268,11 @@ def tasks_for(n_points: int, episodes: int, seed: int, jobs: int) -> Iterator[Ta
     return (Task(pt, s, min(size, episodes - s), seed) for pt in range(n_points) for s in range(0, episodes, size))
 
 
-class Progress:
-    """A one-line progress bar on stderr, shown only when stderr is a terminal."""
+class Progress(Bar):
+    """The bar of a study's episodes (fggrl.progress): ``enabled`` None follows the command's rule."""
 
     def __init__(self, total: int, label: str = "episodes", enabled: bool | None = None):
-        self.total, self.done, self.label, self.t0 = total, 0, label, time.perf_counter()
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
-
-    def update(self, n: int) -> None:
-        self.done += n
-        if self.enabled:
-            width = 30
-            filled = int(width * self.done / max(1, self.total))
-            elapsed = time.perf_counter() - self.t0
-            eta = elapsed / self.done * (self.total - self.done) if self.done else 0.0
-            sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} {self.label} "
-                             f"{elapsed:.1f} s, about {eta:.0f} s to go ")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        super().__init__(total, label, show=enabled)
 
 
 def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable, machines) -> None:

@@ -109,25 +109,6 @@ class _WholeRecords:
         self.stops.whole(self.writer.write, topic, message, log_time_ns)
 
 
-class _Progress:
-    """``step k/n`` on stderr, rewritten in place every few steps."""
-
-    EVERY = 25
-
-    def __init__(self):
-        self.shown = False
-
-    def __call__(self, step: int, total: int) -> None:
-        if step % self.EVERY == 0 or step == total:
-            self.shown = True  # first: a signal may stop the run within the print
-            print(f"\rstep {step}/{total}", end="", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self.shown:
-            print(file=sys.stderr)
-            self.shown = False
-
-
 def run(args) -> int:
     """One episode; Ctrl-C, SIGTERM and SIGHUP all stop it safely (fggrl.signals)."""
     with stop_on_signals() as stops:
@@ -140,6 +121,7 @@ def run(args) -> int:
 
 def _run(args, stops) -> int:
     from fggrl.episode import Setup
+    from fggrl.progress import Bar
     from fggrl.runtime.recorder import Recorder, open_log, run_event
     from fggrl.runtime.runner import run_episode
     from fggrl.runtime.summary import format_summary, summarize
@@ -180,12 +162,13 @@ def _run(args, stops) -> int:
             raise
         whole = _WholeRecords(writer, stops)
         recorder.writer = whole if live is None else live.mirror(whole)
-        progress = _Progress() if args.progress or sys.stderr.isatty() else None
+        bar = Bar(steps, "steps", desc="run")  # on a terminal, or with --progress (fggrl.progress)
         try:
             stops.release()  # the signal that came meanwhile, if one did, is handled here
             run_event(recorder, "start", f"{command} (wall clock {time.strftime('%Y-%m-%dT%H:%M:%S%z')})")
             records = run_episode(setup, args.seed, backend=backend, recorder=recorder, steps=steps,
-                                  machines=machines, progress=progress)
+                                  machines=machines,
+                                  progress=(lambda step, n: bar.reach(step)) if bar.drawn else None)
             stops.hold()  # a stop signal from here on waits until the log is whole
         except KeyboardInterrupt as exc:  # Ctrl-C, SIGTERM, SIGHUP: the supervisor has halted the robot
             what, code = describe(exc)
@@ -202,8 +185,7 @@ def _run(args, stops) -> int:
                 from None
         finally:
             backend.close()
-            if progress is not None:
-                progress.close()
+            bar.close()
         wall = time.perf_counter() - t0
         run_event(recorder, "end", f"{len(records)} steps in {wall:.3f} s wall")
         events = recorder.count

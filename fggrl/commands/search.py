@@ -59,15 +59,6 @@ def format_report(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _progress(study, ran, target, seconds):
-    from fggrl.search.optimize import complete
-
-    held = len(complete(study))
-    rate = ran / max(seconds, 1e-9)
-    eta = (target - held) / rate if rate > 0 else 0.0
-    print(f"{held}/{target} trials, {seconds:.0f} s, about {eta:.0f} s to go", file=sys.stderr, flush=True)
-
-
 def run(args) -> int:
     from fggrl.signals import describe, stop_on_signals
 
@@ -88,6 +79,7 @@ def _search(args) -> int:
     import json
 
     from fggrl.commands.montecarlo import job_count
+    from fggrl.progress import Bar
     from fggrl.search import front as fr
     from fggrl.search import optimize
     from fggrl.search import storage as st
@@ -108,11 +100,13 @@ def _search(args) -> int:
         st.check_study(storage, spec, url)
         with EpisodePool(jobs, spec.base.setup(spec.literal)) as pool:
             study = optimize.make_study(spec, storage, url)
-            try:
-                ran = optimize.run_search(spec, study, pool, args.trials, url, _progress)
-            except KeyboardInterrupt as exc:
-                exc.held = f"{len(optimize.complete(study))} of {args.trials}"
-                raise
+            with Bar(args.trials, "trials", desc="search", initial=min(args.trials, len(optimize.complete(study)))) as bar:
+                try:
+                    ran = optimize.run_search(spec, study, pool, args.trials, url,
+                                              lambda study, *_: bar.reach(len(optimize.complete(study))))
+                except KeyboardInterrupt as exc:
+                    exc.held = f"{len(optimize.complete(study))} of {args.trials}"
+                    raise
             confirmation = confirm(spec, study, pool)
     finally:
         lock.release()

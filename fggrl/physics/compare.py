@@ -179,13 +179,16 @@ def _transition_chunk(args) -> list[tuple[str | None, bool]]:
 
 def _map(fn, items: list, size: int, extra: tuple, robots: int, init: tuple, jobs: int) -> list[list]:
     """``fn`` over chunks of ``items`` on every robot; per robot, the verdicts in the order of ``items``."""
+    from fggrl.progress import track
+
     tasks = [(k, i // size, items[i:i + size], *extra) for k in range(robots) for i in range(0, len(items), size)]
+    what = "states" if fn is _stand_chunk else "transitions"
     if jobs <= 1:
         _init(*init)
-        parts = [fn(t) for t in tasks]
+        parts = list(track((fn(t) for t in tasks), robots * len(items), what, desc="physics", size=len))
     else:
         with worker_pool(jobs, _init, init) as pool:
-            parts = list(pool.map(fn, tasks))
+            parts = list(track(pool.map(fn, tasks), robots * len(items), what, desc="physics", size=len))
     per = -(-len(items) // size) if items else 0
     return [[x for part in parts[k * per:(k + 1) * per] for x in part] for k in range(robots)]
 

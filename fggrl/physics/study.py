@@ -277,6 +277,8 @@ def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: i
     from fggrl.model.geometry import state_margin
     from fggrl.rng import episode_seeds
 
+    from fggrl.progress import track
+
     spec = load_study(spec_path_)
     n = episodes or spec.episodes
     t0 = time.perf_counter()
@@ -287,12 +289,12 @@ def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: i
     if live is not None or jobs <= 1:
         _WORKER["live"] = live
         try:
-            eps = [_episode(t) for t in tasks]
+            eps = list(track((_episode(t) for t in tasks), len(tasks), "episodes", desc="robot-study"))
         finally:
             _WORKER["live"] = None
     else:
         with worker_pool(jobs, _init, init) as pool:
-            eps = list(pool.map(_episode, tasks))
+            eps = list(track(pool.map(_episode, tasks), len(tasks), "episodes", desc="robot-study"))
     r = _WORKER["setups"][spec.deficient_legs[0]].robot
     study = Study(spec, backend, seed, eps, time.perf_counter() - t0, jobs)
     study.border = border_states(eps, lambda leg, s: state_margin(r, s, (leg,)))

@@ -12,10 +12,9 @@ Results are kept in the study's user attributes, so a resumed search does not re
 from __future__ import annotations
 
 import statistics
-import sys
-import time
 
 from fggrl.batch.stats import wilson
+from fggrl.progress import Bar
 from fggrl.search.objective import per_1000, summed_deviance
 from fggrl.search.optimize import fully_screened, info
 from fggrl.search.spec import SearchSpec
@@ -32,14 +31,14 @@ def confirm_many(spec: SearchSpec, points: list[dict], pool) -> list[dict]:
     n = spec.confirmation_episodes
     setups = [spec.base.setup(v) for v in points]
     reps: list[list] = [[] for _ in points]
-    for seed in spec.confirmation_seeds():
-        t0 = time.time()
-        for j, tally in enumerate(pool.tallies(setups, n, seed)):
-            c, mean = counts(tally)
-            reps[j].append({"seed": seed, "success": c, "success_mean_margin": mean,
-                            "deviance": summed_deviance(c, n, spec.figures)})
-        print(f"confirmed {len(points)} readings on {n} episodes of run seed {seed} in {time.time() - t0:.0f} s",
-              file=sys.stderr, flush=True)
+    seeds = spec.confirmation_seeds()
+    with Bar(len(seeds) * len(points) * n, "episodes", desc="confirmation") as bar:
+        for seed in seeds:
+            for j, tally in enumerate(pool.tallies(setups, n, seed)):
+                c, mean = counts(tally)
+                reps[j].append({"seed": seed, "success": c, "success_mean_margin": mean,
+                                "deviance": summed_deviance(c, n, spec.figures)})
+            bar.update(len(points) * n)
     out = []
     total = n * spec.replicates
     for values, replicates in zip(points, reps):
