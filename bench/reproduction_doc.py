@@ -119,8 +119,8 @@ def literal_section(res: dict, knock: dict) -> list[str]:
                                f"{r['deviance']:.0f}" for k, r in top)
                 + " (the knock-outs further down)."]
     out += ["", "Judged by the *mean* of the last ten margins instead of each (reported, never searched), the "
-            f"literal reading gives A {1000 * mean['A']:.0f} and C {1000 * mean['C']:.0f} per 1000: most failures of "
-            "A and C under the literal reading are walks whose margin dips under 6 cm at one of the last ten steps."]
+            f"default readings give A {1000 * mean['A']:.0f} and C {1000 * mean['C']:.0f} per 1000: most failures of "
+            "A and C under the default readings are walks whose margin dips under 6 cm at one of the last ten steps."]
     return out
 
 
@@ -160,7 +160,7 @@ def write_profile(res: dict, run: dict) -> None:
         "    fggrl montecarlo --learning specs/learning-section6.toml",
         "",
         "Written by bench/reproduction.py; every value that is not the text's literal one is graded below from",
-        "fggrl/specs/grades.py (`fggrl readings` prints the registry). The literal reading stays the default",
+        "fggrl/specs/grades.py (`fggrl readings` prints the registry). The default readings stay the default",
         "(specs/learning.toml).",
     ]
     PROFILE.write_text(profile_text(e["readings"], header))
@@ -203,7 +203,7 @@ def write_all(out: Path) -> None:
         "| reading | departures | A | C | E | all three | deviance / 1000 |",
         "|---|---:|---:|---:|---:|---:|---:|",
         "| paper (section 6) | | 891 | 996 | 685 | 604 | 0 |",
-        f"| literal reading (`specs/learning.toml`, the default) | {len(lit['departures'])} | {per(rates(lit))} | "
+        f"| default readings (`specs/learning.toml`) | {len(lit['departures'])} | {per(rates(lit))} | "
         f"{lit['deviance_per_1000']:.0f} |",
         f"| profile (`specs/learning-section6.toml`, trial {prof['trial']}) | {prof['count']} | "
         f"{per(prof['confirmed'])} | {prof['deviance']:.1f} |",
@@ -235,7 +235,7 @@ def write_all(out: Path) -> None:
         "reading that succeeded at the paper's rates would give about 4. The study (`fggrl/search/optimize.py`,",
         "`fggrl/search/propose.py`) is a constrained search for each number of departures:",
         "",
-        "- the first trial is the literal reading; the next random points are drawn level by level (each with",
+        "- the first trial measures the default readings; the next random points are drawn level by level (each with",
         "  a given number of departures); then each slot of a batch takes one level in turn and proposes an",
         "  untried neighbour of that level's best trial (one key changed, in a seeded order), so the whole",
         "  neighbourhood of a level's best is tried before any point farther away: a local search for each",
@@ -245,7 +245,7 @@ def write_all(out: Path) -> None:
         "  so the trials, the front and the best are the same for any `--jobs` (the run below checks it);",
         "- **rungs**: 100 episodes on run seed 0, 200 more on seed 1, 700 more on seed 2; a trial goes on past a",
         "  rung only among the best third of the trials *with as many departures* there;",
-        "- **confirmation**: the two best fully screened trials of each level, and the literal reading, on the",
+        "- **confirmation**: the two best fully screened trials of each level, and the default readings, on the",
         "  held-out seeds; the front is the best confirmed trial of each level.",
         "",
         "How the proposals were chosen (each measured once, `--trials 200 --jobs 2`, not re-run by this "
@@ -261,7 +261,7 @@ def write_all(out: Path) -> None:
         "",
         *front_table(res),
         "",
-        "## The literal reading, and why it falls short",
+        "## The default readings, and why they fall short",
         "",
         *literal_section(res, knock),
         "",

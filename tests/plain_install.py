@@ -7,6 +7,7 @@ one with ``python -S``, so that the editable install of the checkout cannot lend
 """
 
 import hashlib
+import os
 import shutil
 import subprocess
 import sys
@@ -19,8 +20,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def stable_folder() -> Path:
     """A folder of the temporary directory named after this checkout, the same from one session to the next:
-    the episode kernel compiled for the install's path stays in the numba cache (files keep their mtimes)."""
-    return Path(tempfile.gettempdir()) / "fggrl-plain-install" / hashlib.sha1(str(ROOT).encode()).hexdigest()[:12]
+    the episode kernel compiled for the install's path stays in the numba cache (files keep their mtimes).
+    Each pytest-xdist worker has its own (gw0, gw1, ...): one worker's build never empties another's install."""
+    checkout = hashlib.sha1(str(ROOT).encode()).hexdigest()[:12]
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    return Path(tempfile.gettempdir()) / "fggrl-plain-install" / (f"{checkout}-{worker}" if worker else checkout)
 
 
 def build(lib: Path, build_base: Path) -> Path:

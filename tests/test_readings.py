@@ -84,11 +84,23 @@ def test_fggrl_readings_prints_the_registry(capsys):
     from fggrl.cli import main
     from fggrl.specs.grades import rows
 
+    from fggrl.commands.readings import graded_rows
+    from fggrl.specs.learning import DEFAULT_READINGS
+
     assert main(["readings", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(rows()))
+    printed = json.loads(capsys.readouterr().out)
+    assert [{k: v for k, v in r.items() if k != "default"} for r in printed] == json.loads(json.dumps(rows()))
+    assert printed == json.loads(json.dumps(graded_rows()))
     assert main(["readings"]) == 0
     text = capsys.readouterr().out
     assert all(f"readings.{name}" in text for name in ("evaporation", "p_u", "draw", "history_at_reset"))
-    graded = [line.split()[2] for line in text.splitlines() if line.startswith("readings.") or
-              line.startswith("selection.")]
-    assert graded == [r["grade"] for r in rows()]
+    lines = [line.split() for line in text.splitlines() if line.startswith(("readings.", "selection."))]
+    assert [line[2] for line in lines] == [r["grade"] for r in rows()]
+    # one default per key, the shipped spec's; the departures among them named, and the point without any
+    defaults = {line[0]: line[1] for line in lines if line[3] == "default"}
+    assert len(defaults) == len({r["key"] for r in rows()})
+    assert defaults["readings.eq3_weight"] == str(DEFAULT_READINGS.eq3_weight)
+    departing = sorted(k for k, v in defaults.items() if next(r["grade"] for r in rows() if r["key"] == k
+                                                               and str(r["value"]) == v) == "departure")
+    assert f"The defaults make {len(departing)} departure" in text and f"({', '.join(departing)})" in text
+    assert "readings.memorized_states sets" in text  # the sweep's shorthand keys

@@ -43,7 +43,7 @@ def format_report(result: dict) -> str:
              _row("paper", {k: round(v * 1000) for k, v in result["paper"].items()}, names)]
     lit = result["literal"]
     if lit:
-        lines.append(_row(f"literal ({len(lit['departures'])})", {k: round(1000 * lit["rate"][k]) for k in names},
+        lines.append(_row(f"default ({len(lit['departures'])})", {k: round(1000 * lit["rate"][k]) for k in names},
                           names, f" {lit['deviance_per_1000']:>8.1f} ({lit['deviance_se']:.1f})"))
     for e in result["front"]:
         if e["trial"] is None:

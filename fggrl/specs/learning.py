@@ -102,8 +102,10 @@ class FiveLeggedReward(StrEnum):  # the reward of a five-legged step the robot s
 
 @dataclass(frozen=True)
 class Readings:
-    """One choice per ambiguous passage. The defaults, stated here and only here, read the text most
-    literally (docs/design.md section 4); `specs/learning.toml` repeats them for the reader."""
+    """One choice per ambiguous passage. The defaults, stated here and only here, are each the text's literal
+    value or one of the readings its sentence allows, but for ``eq3_weight``, which reads Eq. (3)'s printed
+    exponent as a misprint (a departure, fggrl.specs.grades; docs/design.md section 4); `specs/learning.toml`
+    repeats them for the reader."""
 
     evaporation: Evaporation = Evaporation.ALL
     evaporation_order: Order = Order.BEFORE_REWARD
