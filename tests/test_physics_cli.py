@@ -86,8 +86,9 @@ def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_p
     capsys.readouterr()
     assert main(["check", str(out)]) == 0
     assert "all rules hold" in capsys.readouterr().out
-    assert main(["replay", str(out), "--backend", "sim"]) == 0
-    assert "replay identical" in capsys.readouterr().out
+    assert main(["replay", str(out)]) == 0  # (the default: on the simulated robot, with the MuJoCo robot's falls)
+    text = capsys.readouterr().out
+    assert "replay identical" in text and "real robot" not in text
 
 
 def test_a_diverging_run_stops_in_one_line_with_its_log_kept(tmp_path, capsys):

@@ -79,3 +79,14 @@ def test_replay_reports_where_the_real_robot_fell_differently(setup, hw, tmp_pat
     assert report.fall_differences, "the model predicts falls that a robot on six legs never has"
     assert all(fell is False and predicted is True for *_, fell, predicted in report.fall_differences)
     assert sum(r.falls for r in records) == 0
+
+
+def test_fggrl_replay_of_a_serial_log_needs_no_option(setup, hw, tmp_path, capsys):
+    """As --help says: the default replays a serial run on the simulated robot, with the falls it had."""
+    from fggrl.cli import main
+
+    log = tmp_path / "serial-all-legs.mcap"
+    serial_run(setup, hw, 4, (), log)
+    assert main(["replay", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert "replay identical" in out and "the serial robot's falls differ from the model's" in out

@@ -21,6 +21,7 @@ from fggrl.log.errors import NotALogFile
 from fggrl.model.state import fmt
 
 NOT_REPLAYED = (T.RUN, T.SERIAL, *T.VIEW)  # wall-clock texts, device bytes and the drawn scene: the original run only
+ROBOT_NAMES = {"serial": "the serial robot", "mujoco": "the MuJoCo robot"}  # what drove a run, by its backend
 OBSERVED = (T.PHASE, T.PHYSICS)  # what a real or physics robot's backend measured: not reproduced by a playback
 
 
@@ -72,6 +73,7 @@ class ReplayReport:
     fall_differences: list = field(default_factory=list)
     note: str | None = None
     not_replayed: dict = field(default_factory=dict)  # why -> events of the log left out of the comparison
+    recorded_backend: str = "sim"  # the robot the log was recorded on
 
     @property
     def identical(self) -> bool:
@@ -234,9 +236,9 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     setup = setup_of(contents)
     machines = machines_from_metadata(md, origin=contents.path)
     recorded_backend = md.get("backend", "sim")
-    backend = backend or recorded_backend
-    if recorded_backend != "sim" and backend != "sim":
-        raise FggrlError(f"{contents.path}: a {recorded_backend} run can be replayed with --backend sim only")
+    backend = backend or "sim"  # every log replays on the simulated robot (a serial or physics one with its falls)
+    if backend != "sim":
+        raise FggrlError(f"{contents.path}: a replay runs on the simulated robot only (--backend sim), not {backend}")
     real = recorded_backend != "sim"
     survey = survey_of(contents.messages, real)
     if survey.steps == 0:
@@ -253,7 +255,7 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     else:
         writer.finish()
     report = ReplayReport(writer.compared, survey.steps, backend, writer.divergence,
-                          not_replayed=dict(survey.skipped))
+                          not_replayed=dict(survey.skipped), recorded_backend=recorded_backend)
     if isinstance(robot, PlaybackRobot):
         report.fall_differences = robot.disagreements
     if contents.recovered and not contents.closed and not contents.damage and not contents.cut_short:
@@ -278,7 +280,8 @@ def format_report(report: ReplayReport, deficient=()) -> str:
         lines.append(f"replay differs at event {d.index + 1:,} (step {d.step}, {d.topic}, field {d.field!r}): "
                      f"recorded {d.recorded!r}, replayed {d.replayed!r}; {d.index:,} events agree before it")
     if report.backend == "sim" and report.fall_differences is not None and report.fall_differences:
-        lines.append(f"the real robot's falls differ from the model's at {len(report.fall_differences)} attempts:")
+        robot = ROBOT_NAMES.get(report.recorded_backend, f"the {report.recorded_backend} robot")
+        lines.append(f"{robot}'s falls differ from the model's at {len(report.fall_differences)} attempts:")
         for step, attempt, a, b, fell, pred in report.fall_differences:
             lines.append(f"  step {step} attempt {attempt}: {fmt(a)} -> {fmt(b)} "
                          f"{'fell' if fell else 'stood'}, the model predicts it {'falls' if pred else 'stands'}")

@@ -4,8 +4,10 @@
 def add_parsers(sub) -> None:
     p = sub.add_parser("replay", help="re-run a log from the specs and seed it stores and compare event by event")
     p.add_argument("log", help="an fggrl MCAP log")
-    p.add_argument("--backend", choices=("sim",), help="replay a serial-robot run against the simulated robot "
-                                                      "and report where its falls differed from the model's (default: the log's own backend)")
+    p.add_argument("--backend", choices=("sim",), default="sim",
+                   help="the robot a replay runs on: the simulated one, the only one (default: sim); a serial or "
+                        "MuJoCo run is re-run with the falls its robot had, and where they differ from the "
+                        "model's is reported")
     p.set_defaults(func=run)
 
 
