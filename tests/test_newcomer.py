@@ -112,12 +112,21 @@ def test_the_run_figure_shows_the_margins_that_matter_falls_and_only_the_steps_r
     marked = sorted(len(c.get_offsets()) for c in margin.collections if c.get_offsets().shape[1:] == (2,))
     assert marked == sorted([len(fell), len(resets)])
     texts = {t.get_text() for t in fig.axes[0].texts}
-    assert texts == {"D", "E"}  # only the epochs the steps cover are named
+    five = {r.legs for r in records if r.epoch == "E"} == {"five"}
+    assert texts == {"D: Eq. 1", "E: Eq. 5" if five else "E: Eq. 1, then Eq. 5"}  # the epochs covered, their reward
+    # the legend counts as the summary table does: every fall was retried or ended its step in a reset
+    legend = fig.legends[0]
+    falls, retries = sum(r.falls for r in records), sum(r.attempts - 1 for r in records)
+    assert legend.get_title().get_text().endswith(f"{falls} falls = {retries} retries + {len(resets)} resets")
+    assert falls == retries + len(resets)
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert f"walked at a retry: {len(fell)} steps ({sum(r.falls for r in fell)} falls before them)" in labels
 
     early = [r for r in run_episode(setup, 0, steps=30)]
     fig = fig4_figure(early, setup.experiment.epochs, min_margin_cm=2.0)
     sixes = [c for c in fig.axes[2].collections if c.get_label().startswith("success 6 cm")]
     assert len(sixes) == 1 and [tuple(p) for p in sixes[0].get_segments()[0]] == [(0.5, 6.0), (30.5, 6.0)]
+    assert {r.v_used for r in early} == {1} and fig.axes[-1].get_ylim() == (0.0, 2.0)  # not 0.96 to 1.04
 
 
 def test_citation_names_this_version_and_the_paper():

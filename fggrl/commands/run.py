@@ -198,7 +198,8 @@ def _run(args, stops) -> int:
 
         png = fig4(records, setup.experiment.epochs, out.with_suffix(".png"),
                    title=f"{setup.experiment.name}, seed {args.seed}",
-                   min_margin_cm=setup.robot.min_margin_cm)
+                   min_margin_cm=setup.robot.min_margin_cm,
+                   five_reward="Eq. 5" if setup.learning.readings.five_legged_reward == "eq5" else "Eq. 5 blended")
         print(f"figure: {png}")
     stops.release()  # raises the stop signal that arrived after the episode, if one did
     return 0
