@@ -25,3 +25,13 @@ def save_png(fig, path: str | Path, title: str, dpi: int = 100, command: str | N
     write_replacing(path, lambda where: fig.savefig(where, dpi=dpi, metadata=metadata))  # never a half-written plot
     return path
 
+
+
+def legend_below(fig, handles, labels, columns: int = 4, fontsize: float = 8) -> float:
+    """A legend of every entry in rows of at most ``columns``, centred below the axes and above the command's
+    footnote; returns the fraction of the figure's height it takes from the bottom (the ``rect`` bottom to give
+    ``tight_layout``), so that neither the legend nor the axes' labels are cut off."""
+    legend = fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.025),
+                        ncol=max(1, min(columns, len(labels))), fontsize=fontsize, frameon=False)
+    height = legend.get_window_extent(fig.canvas.get_renderer()).height / fig.bbox.height
+    return 0.025 + height + 0.01

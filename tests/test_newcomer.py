@@ -248,7 +248,31 @@ def test_benchmark_agents_makes_the_plot_folder_and_checks_it_before_the_work(mo
     out = tmp_path / "logs" / "bench" / "agents.png"
     assert main(["benchmark", "agents", "--seeds", "1", "--steps", "30", "--jobs", "1", "--json", "--plot",
                  str(out)]) == 0
-    assert out.stat().st_size > 0 and '"seeds": 1' in capsys.readouterr().out
+    text = capsys.readouterr()
+    assert out.stat().st_size > 0 and '"seeds": 1' in text.out and f"plot: {out}" in text.err  # where it went
+
+
+def test_a_legend_below_keeps_every_entry_inside_the_figure():
+    """fggrl.figures.legend_below: ten entries of a wide figure in rows, none cut off, the axes above them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fggrl.figures import legend_below
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for i in range(10):
+        axes[0].plot([0, 1], [i, i], label=f"agent number {i} (legal action set)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    bottom = legend_below(fig, handles, labels)
+    fig.tight_layout(rect=(0, bottom, 1, 0.94))
+    fig.canvas.draw()
+    box = fig.legends[0].get_window_extent()
+    assert len(fig.legends[0].get_texts()) == 10
+    assert 0 <= box.x0 and box.x1 <= fig.bbox.width and 0 <= box.y0
+    assert box.y1 <= min(ax.get_tightbbox().y0 for ax in axes) + 1  # the axes, their labels too, stay above it
+    plt.close(fig)
 
 
 @pytest.mark.parametrize("argv", [["run", "--backend", "mujoco", "--steps", "2", "--no-plot"],

@@ -302,12 +302,11 @@ def plot(b: Benchmark, path) -> None:
         ax.axhline(t.optimum_min, color="k", ls=":", lw=1, label="optimum (min margin)")
         ax.set_title(f"{t.name}: mean margin over {b.seeds} seeds", fontsize=10)
         ax.set_xlabel("step (robot iterations)")
-        ax.set_ylabel(f"margin (cm), {window}-step mean; a reset counts 0")
-    from fggrl.figures import save_png
+        ax.set_ylabel(f"margin (cm), {window}-step mean\n(a reset counts 0)")
+    from fggrl.figures import legend_below, save_png
 
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 0.94))
+    fig.tight_layout(rect=(0, legend_below(fig, handles, labels), 1, 0.94))
     save_png(fig, path, f"agents against the exact optimum: {b.steps} steps per run", dpi=110)
     plt.close(fig)
 

@@ -72,6 +72,10 @@ def run_agents(args) -> int:
     if out is not None:
         plot(b, out)
     print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))
+    if out is not None:
+        import sys
+
+        print(f"plot: {out}", file=sys.stderr if args.json else sys.stdout)  # (stdout holds the JSON alone)
     return 0
 
 
