@@ -93,6 +93,15 @@ def knockout_table(res: dict, knock: dict, entry: dict, title: str) -> list[str]
     return out
 
 
+DIPS = (  # what `fggrl dips` shows (README.md points here)
+    '`fggrl dips` shows how they fail, episode by episode on the reference engine (run seed 1000 by '
+    'default, the first 1000 confirmation episodes): for the last ten steps of A and C, where each came '
+    'from (free state generation, a memorized transition, a memorized state) and which of them are at or '
+    'below the 6 cm criterion; for E, whether a failed episode had a reset among its last ten steps or a '
+    "fall only, and the five-legged cycles E settles into, beside the paper's two (Fig. 4, section 7). "
+    '`fggrl dips --learning specs/learning-section6.toml` does the same for the profile.')
+
+
 def literal_section(res: dict, knock: dict) -> list[str]:
     lit = res["literal"]
     lvl0 = res["front"][0]
@@ -121,6 +130,7 @@ def literal_section(res: dict, knock: dict) -> list[str]:
     out += ["", "Judged by the *mean* of the last ten margins instead of each (reported, never searched), the "
             f"default readings give A {1000 * mean['A']:.0f} and C {1000 * mean['C']:.0f} per 1000: most failures of "
             "A and C under the default readings are walks whose margin dips under 6 cm at one of the last ten steps."]
+    out += ["", DIPS]
     return out
 
 

@@ -1,6 +1,7 @@
 """What a newcomer trips on: python -m fggrl, --machines for `machines show`, one default seed,
 where the plots went, --jobs capped at the CPUs, the virtual robot's fault flags, the run figure."""
 
+import re
 import subprocess
 import sys
 
@@ -334,6 +335,15 @@ def test_dips_counts_every_last_ten_step_once():
         assert sum(d.dips[k].values()) == sum(d.dip_sources[k].values()) <= 3 * WINDOW
         assert all(m is None or m <= 6 for m in d.dips[k])
     assert sum(d.cycles.values()) <= 3 and sum(d.e_failed.values()) <= 3
+    # the report reads as a table and sentences, not as Python dicts, and shows the tallies
+    from fggrl.batch.dips import SOURCES, format_report
+
+    text = format_report(d)
+    assert not re.search(r"[{}]|'[\w.-]+': ", text), text
+    for k in "AC":
+        row = next(line.split() for line in text.splitlines() if line.startswith(f"{k} ") and "dips" not in line)
+        assert [int(x) for x in row[1:]] == [3 * WINDOW] + [d.sources[k][s] for s, _ in SOURCES], row
+    assert f"{sum(d.e_failed.values())} of 3 episodes failed" in text
 
 
 def test_a_cycle_is_the_same_whichever_state_it_is_listed_from():

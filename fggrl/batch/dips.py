@@ -82,20 +82,39 @@ def count_dips(setup: Setup, episodes: int, seed: int) -> Dips:
     return out
 
 
+SOURCES = (("fsg", "free state generation"), ("memorized-transition", "memorized transition"),
+           ("memorized-state", "memorized state"))  # section 4.2: where a step's next state came from
+
+
 def format_report(d: Dips) -> str:
+    """The tallies as a person reads them: a table per epoch A and C, sentences for E."""
     def cycle(c) -> str:
         return " -> ".join("[" + " ".join(map(str, s)) + " X]" for s in c)
 
-    j = d.to_json()
-    lines = [f"{d.episodes} episodes, run seed {d.seed}, learning {d.learning}: the last {WINDOW} steps of A and C"]
+    def margins(counter) -> str:
+        found = sorted(counter.items(), key=lambda kv: (kv[0] is None, kv[0] or 0))
+        return ", ".join(f"{n} at {'no support' if m is None else f'{m:g} cm'}" for m, n in found) or "none"
+
+    known = {k for k, _ in SOURCES}
+    columns = [*SOURCES, *((k, k) for k in sorted({s for k in "AC" for s in d.sources[k]} - known))]
+    width = max(len(name) for _, name in columns) + 2
+    lines = [f"{d.episodes} episodes, run seed {d.seed} (episode i: SeedSequence({d.seed}).spawn(N)[i]); "
+             f"learning spec {d.learning}", "",
+             f"the last {WINDOW} steps of A and C, by where each step came from (section 4.2); a dip is a step at or "
+             "below the epoch's margin criterion (section 6)",
+             f"{'':<10}{'steps':>7}" + "".join(f"{name:>{width}}" for _, name in columns)]
     for k in "AC":
-        lines.append(f"{k}: chosen by {j['last_ten_sources'][k]}")
-        lines.append(f"   at or below the criterion, by margin (cm) {j['dips_by_margin'][k]}; "
-                     f"chosen by {j['dip_sources'][k]}")
-    lines.append(f"E: failed episodes {sum(d.e_failed.values())} (a reset among the last ten: "
-                 f"{d.e_failed['reset']}, a fall only: {d.e_failed['fall']}); per episode "
-                 f"{j['e_falls_per_episode']:.1f} falls, {j['e_resets_per_episode']:.1f} resets")
-    lines.append(f"E: {j['e_cycles']} episodes end in a cycle, {j['e_distinct_cycles']} distinct; "
-                 + ", ".join(f"{name}'s: {n}" for name, n in j["paper_cycles"].items()))
-    lines += [f"   {n} episodes: {cycle(c)}" for c, n in d.cycles.most_common(3)]
+        for label, counter in ((f"{k}", d.sources[k]), (f"{k} dips", d.dip_sources[k])):
+            lines.append(f"{label:<10}{sum(counter.values()):>7}" + "".join(f"{counter[s]:>{width}}"
+                                                                             for s, _ in columns))
+        lines.append(f"{'':<10}the dips' margins: {margins(d.dips[k])}")
+    failed = sum(d.e_failed.values())
+    lines += ["", f"E: {failed} of {d.episodes} episodes failed, {d.e_failed['reset']} with a reset among the last "
+                  f"{WINDOW} steps and {d.e_failed['fall']} with a fall only; per episode "
+                  f"{d.e_falls / d.episodes:.1f} falls and {d.e_resets / d.episodes:.1f} resets",
+              f"E: {sum(d.cycles.values())} episodes end in a five-legged cycle, {len(d.cycles)} distinct; "
+              + ", ".join(f"{name}'s in {d.cycles[canonical(c)]}" for name, c in PAPER_CYCLES.items())]
+    if d.cycles:
+        lines.append("the most frequent (leg 6 left out, X):")
+        lines += [f"   {n} episode{'s' if n != 1 else ''}: {cycle(c)}" for c, n in d.cycles.most_common(3)]
     return "\n".join(lines)
