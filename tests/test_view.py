@@ -372,6 +372,16 @@ def test_the_shipped_layout_shows_topics_and_fields_the_log_has():
         assert field in T.SCHEMAS[topic]["properties"], value
     assert {"/fggrl/step.margin", "/fggrl/reward.reward", "/fggrl/utility.after", "/fggrl/supervisor.dest"} <= \
         set(paths)
+    # readable plots (issue 28): no legend takes the panel's room or covers its lines; one scale per panel (a
+    # margin in cm is never drawn against a reward or a utility); a panel of two series says which colour is which
+    colours = {"#4e98e2": "blue", "#f5774d": "orange"}
+    plots = [c for p, c in layout["configById"].items() if p.startswith("Plot!")]
+    assert plots and all(not c["showLegend"] for c in plots)
+    for c in plots:
+        fields = {path["value"].split(".", 1)[1] for path in c["paths"]}
+        assert len(fields) == 1 or fields <= {"memorized_states", "memorized_transitions"}, c["foxglovePanelTitle"]
+        if len(c["paths"]) > 1:
+            assert all(f"{colours[path['color']]}" in c["foxglovePanelTitle"] for path in c["paths"])
 
 
 @settings(max_examples=200, deadline=None)
