@@ -99,3 +99,15 @@ def refuse_input_as_output(output, *inputs) -> None:
             how = "" if os.path.abspath(output) == os.path.abspath(source) else " (through a link)"
             raise UsageError(f"the output {output} is the input {source}{how}: writing it would destroy "
                              "the input; choose another file")
+
+
+def no_negative_zero(value):
+    """``value`` (JSON-like: dicts, lists, numbers) with every -0.0 made 0.0: a rounded -0.004 is no sign a reader
+    should see (``json.dumps`` writes it as ``-0.0``)."""
+    if isinstance(value, float):
+        return value + 0.0  # -0.0 + 0.0 == 0.0; every other float unchanged
+    if isinstance(value, dict):
+        return {k: no_negative_zero(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [no_negative_zero(v) for v in value]
+    return value

@@ -436,3 +436,18 @@ def test_run_and_log_export_make_their_output_folders(tmp_path, capsys):
     assert main(["run", "--steps", "2", "--no-plot", "--out", str(tmp_path / "file" / "x.mcap")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--out" in err
+
+
+@pytest.mark.parametrize("low", [-0.25, 0.5])
+def test_a_negative_regret_is_explained_where_it_shows(monkeypatch, capsys, low):
+    import fggrl.agents.benchmark as benchmark
+
+    regret = {"mean": low, "ci95": [low, 1.0]}
+    fake = type("B", (), {"to_json": lambda self: {"results": [{"regret_mean": regret, "regret_min": regret}]}})()
+    monkeypatch.setattr(benchmark, "run_benchmark", lambda *a, **k: fake)
+    monkeypatch.setattr(benchmark, "format_report", lambda b: "the report")
+    assert main(["benchmark", "agents", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("the report") and ("A regret below 0" in out) == (low < 0)
+    assert main(["benchmark", "agents", "--jobs", "1", "--json"]) == 0
+    assert "regret below" not in capsys.readouterr().out

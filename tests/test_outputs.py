@@ -95,3 +95,14 @@ def test_an_output_that_is_an_input_is_refused(tmp_path):
             refuse_input_as_output(same, log)
     refuse_input_as_output(tmp_path / "other.csv", log)  # neither the input nor existing: fine
     assert log.read_bytes() == b"log"
+
+
+def test_json_output_never_writes_negative_zero():
+    import json
+
+    from fggrl.outputs import no_negative_zero
+
+    value = {"a": -0.0, "b": [round(-0.004, 2), (1.5, -0.0)], "c": {"d": -2.0, "e": 0, "f": "x"}, "g": None}
+    text = json.dumps(no_negative_zero(value))
+    assert "-0.0" not in text and json.loads(text) == {"a": 0.0, "b": [0.0, [1.5, 0.0]],
+                                                       "c": {"d": -2.0, "e": 0, "f": "x"}, "g": None}

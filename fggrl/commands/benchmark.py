@@ -52,12 +52,18 @@ def _jobs(n):
     return job_count(n, "local")
 
 
+NEGATIVE_REGRET = ("\nA regret below 0: the judged steps beat the optimum, which is the best cycle; steps that do "
+                   "not close into one\n(the walk not yet settled) may have a higher mean or minimum margin than "
+                   "any cycle has (docs/optimum.md).")
+
+
 def run_agents(args) -> int:
     import json
 
     from fggrl.agents.benchmark import format_report, plot, run_benchmark
 
     from fggrl.errors import UsageError
+    from fggrl.outputs import no_negative_zero
     from fggrl.specs.learning import load_learning
     from fggrl.specs.paths import output_file, user_path
 
@@ -71,7 +77,11 @@ def run_agents(args) -> int:
                       args.action_sets)
     if out is not None:
         plot(b, out)
-    print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))
+    result = b.to_json()
+    negative = any(r[k]["mean"] < 0 or r[k]["ci95"][0] < 0
+                   for r in result["results"] for k in ("regret_mean", "regret_min"))
+    print(json.dumps(no_negative_zero(result), indent=2) if args.json
+          else format_report(b) + (NEGATIVE_REGRET if negative else ""))  # the sentence where a regret below 0 shows
     if out is not None:
         import sys
 
@@ -84,8 +94,9 @@ def run_faults(args) -> int:
 
     from fggrl.agents.faults import format_report, run_faults as run
     from fggrl.commands.montecarlo import load_setup
+    from fggrl.outputs import no_negative_zero
 
     result = run(load_setup(args), args.episodes, args.seed, _jobs(args.jobs), args.locked_episodes)
     result["set"] = list(args.set)
-    print(json.dumps(result, indent=2) if args.json else format_report(result))
+    print(json.dumps(no_negative_zero(result), indent=2) if args.json else format_report(result))
     return 0

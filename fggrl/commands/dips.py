@@ -25,9 +25,10 @@ def run(args) -> int:
     from fggrl.batch.dips import count_dips, format_report
     from fggrl.commands.montecarlo import load_setup
     from fggrl.errors import UsageError
+    from fggrl.outputs import no_negative_zero
 
     if args.episodes < 1:
         raise UsageError(f"--episodes {args.episodes}: expected a positive number")
     d = count_dips(load_setup(args), args.episodes, args.seed)
-    print(json.dumps(d.to_json(), indent=2) if args.json else format_report(d))
+    print(json.dumps(no_negative_zero(d.to_json()), indent=2) if args.json else format_report(d))
     return 0

@@ -90,6 +90,8 @@ def job_count(requested: int | None, executor: str) -> int:
 
 def run(args) -> int:
     import json
+
+    from fggrl.outputs import no_negative_zero
     import sys
 
     from fggrl.batch.montecarlo import format_report, run_montecarlo
@@ -100,7 +102,7 @@ def run(args) -> int:
     jobs = job_count(args.jobs, args.executor)
     mc = run_montecarlo(setup, args.episodes, args.seed, jobs, args.executor, args.scheduler,
                         machines=study_machines(args))
-    print(json.dumps(mc.to_json(), indent=2) if args.json else format_report(mc))
+    print(json.dumps(no_negative_zero(mc.to_json()), indent=2) if args.json else format_report(mc))
     if out is not None:
         from fggrl.batch import plots
 

@@ -54,6 +54,8 @@ def _failed_leg(legs: list[int], locked: int | None) -> tuple[int, int]:
 
 def run(args) -> int:
     import json
+
+    from fggrl.outputs import no_negative_zero
     import time
 
     from fggrl.errors import UsageError
@@ -73,15 +75,15 @@ def run(args) -> int:
                                             time.perf_counter() - t)))
     if args.json:
         items = [r for _, _, r in results]
-        print(json.dumps(items[0] if args.speed is not None else items, indent=2))
+        print(json.dumps(no_negative_zero(items[0] if args.speed is not None else items), indent=2))
         return 0
     shown = [args.deficient] if args.deficient else []
     for v, opt, r in results:
         if opt is None:
             print(f"v={v} {args.objective}: no stable cycle exists ({r['seconds']:.2f} s)")
             continue
-        print(f"v={v} {args.objective} = {opt.value:g} cm  (min {opt.min_margin:g}, mean {opt.mean_margin:.3g} cm, "
-              f"{len(opt.cycle)} states; {opt.cyclic_states} states lie on stable cycles; {r['seconds']:.2f} s)")
+        print(f"v={v} {args.objective} = {opt.value:g} cm  (min {opt.min_margin:g}, "
+              f"mean {round(opt.mean_margin, 2):g} cm, {len(opt.cycle)} states; {opt.cyclic_states} states lie on stable cycles; {r['seconds']:.2f} s)")
         print("    " + " -> ".join(f"{fmt(c, deficient=shown)} {m:g}" for c, m in zip(opt.cycle, opt.margins))
               + f" -> {fmt(opt.cycle[0], deficient=shown)}")
     return 0

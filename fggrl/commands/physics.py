@@ -82,6 +82,8 @@ def _table(title: str, comparison) -> list[str]:
 
 def run_compare(args) -> int:
     import json
+
+    from fggrl.outputs import no_negative_zero
     import time
 
     from fggrl.commands.montecarlo import job_count
@@ -117,7 +119,7 @@ def run_compare(args) -> int:
         out = {**states.as_dict(), "seconds": round(t1 - t0, 3), "jobs": jobs, "deficient": args.deficient}
         if moves is not None:
             out["transitions"] = {"speed": args.speed, **moves.as_dict(), "seconds": round(t2 - t1, 3)}
-        print(json.dumps(out))
+        print(json.dumps(no_negative_zero(out)))
         return 0
     deficient = f", legs {args.deficient} deficient" if args.deficient else ""
     robots = f"{args.robots} robots drawn within the spec's tolerances" if args.robots else "the nominal robot"

@@ -41,6 +41,7 @@ def run(args) -> int:
 
     from fggrl.errors import UsageError, require
     from fggrl.model.state import fmt
+    from fggrl.outputs import no_negative_zero
 
     if args.backend == "mujoco":
         require("mujoco", "physics", "--backend mujoco (the default; --backend sim needs nothing)")
@@ -70,7 +71,7 @@ def run(args) -> int:
     n_paper = sum(paper.values())
     success = cats["perfect"] + cats["acceptable"]
     if args.json:
-        print(json.dumps({
+        print(json.dumps(no_negative_zero({
             "episodes": n, "backend": study.backend, "seed": study.seed, "seconds": round(study.seconds, 3),
             "categories": cats, "successful": success, "paper": paper,
             "robots": n if study.backend == "mujoco" and study.spec.randomised_robots else 1,
@@ -78,7 +79,7 @@ def run(args) -> int:
             "per_episode": [{"episode": e.index, "deficient_leg": e.deficient_leg, "category": e.category,
                              "learned_at": e.learned_at, "falls": e.falls, "resets": e.resets, "fell_by": e.fell_by}
                             for e in study.episodes],
-            "on_the_border": study.border}))
+            "on_the_border": study.border})))
         return 0
     robots = (", each on its own robot drawn within the spec's tolerances"
               if study.backend == "mujoco" and study.spec.randomised_robots else "")

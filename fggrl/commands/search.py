@@ -41,10 +41,10 @@ def format_report(result: dict) -> str:
              f"{', '.join(map(str, conf['seeds']))}); per 1000 episodes, deviance summed over {', '.join(names)}:",
              _row("departures", {k: k for k in names}, names, "   deviance (se)  trial  departing at"),
              _row("paper", {k: round(v * 1000) for k, v in result["paper"].items()}, names)]
-    lit = result["literal"]
+    lit = result["literal"]  # (its deviance rounded as the front's are, fggrl.search.front: one value, one figure)
     if lit:
         lines.append(_row(f"default ({len(lit['departures'])})", {k: round(1000 * lit["rate"][k]) for k in names},
-                          names, f" {lit['deviance_per_1000']:>8.1f} ({lit['deviance_se']:.1f})"))
+                          names, f" {round(lit['deviance_per_1000'], 2):>8.1f} ({round(lit['deviance_se'], 2):.1f})"))
     for e in result["front"]:
         if e["trial"] is None:
             lines.append(f"{e['count']:<16}(no fully screened trial)")
@@ -79,6 +79,7 @@ def _search(args) -> int:
     import json
 
     from fggrl.commands.montecarlo import job_count
+    from fggrl.outputs import no_negative_zero
     from fggrl.progress import Bar
     from fggrl.search import front as fr
     from fggrl.search import optimize
@@ -130,5 +131,5 @@ def _search(args) -> int:
         "confirmed": confirmation["confirmed"], "literal": confirmation["literal"],
         "effects": study_effects(study, spec),
     }
-    print(json.dumps(result, indent=2) if args.json else format_report(result))
+    print(json.dumps(no_negative_zero(result), indent=2) if args.json else format_report(result))
     return 0

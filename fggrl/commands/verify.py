@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from fggrl.outputs import no_negative_zero
+
 
 def add_parsers(sub) -> None:
     p = sub.add_parser("verify", help="check Theorems 1-5 and the claims of section 4.3 over all 46,656 states")
@@ -34,7 +36,7 @@ def run(args) -> int:
         result.claims["every_support_position_reachable"] = not unreachable
         problems += unreachable
     if args.json:
-        print(json.dumps({**result.figures, "claims": result.claims, "problems": problems}, indent=2))
+        print(json.dumps(no_negative_zero({**result.figures, "claims": result.claims, "problems": problems}), indent=2))
     else:
         print(format_table(result, problems))
     return 0 if result.ok else 1

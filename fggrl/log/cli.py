@@ -13,6 +13,7 @@ import sys
 
 from fggrl.errors import UsageError
 from fggrl.log.export import FORMATS
+from fggrl.outputs import no_negative_zero
 
 
 def add_parsers(subparsers) -> None:
@@ -50,7 +51,7 @@ def _info(args) -> int:
     from fggrl.log.info import format_info, info
 
     d = info(args.log)
-    print(json.dumps(d, indent=2) if args.json else format_info(d))
+    print(json.dumps(no_negative_zero(d), indent=2) if args.json else format_info(d))
     return 0
 
 
