@@ -180,3 +180,17 @@ def test_compare_plots_the_fall_rate_curve(tmp_path, capsys):
     assert main(["physics", "compare", "--samples", "40", "--transitions", "0", "--jobs", "1", "--plot", str(png)]) == 0
     assert f"figure: {png}" in capsys.readouterr().out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_fall_rate_plot_names_its_50_percent_lines(tmp_path, monkeypatch):
+    import fggrl.figures
+    from fggrl.physics.compare import Comparison, Row
+    from fggrl.physics.plots import fall_rate_plot
+
+    kept = []
+    monkeypatch.setattr(fggrl.figures, "save_png", lambda fig, path, title, dpi: kept.append(fig))
+    rows = [Row(-1.0, 10, 10, 10), Row(0.0, 10, 10, 8), Row(1.0, 10, 10, 2), Row(2.0, 10, 10, 0)]
+    fall_rate_plot({"standing still": Comparison(40, rows, 2.0)}, tmp_path / "f.png")
+    labels = [t.get_text() for t in kept[0].axes[0].get_legend().get_texts()]
+    cross = Comparison(40, rows, 2.0).crossing(0.5)["margin_cm"]
+    assert "50 % fell" in labels and f"standing still: 50 % fell at {cross:.2f} cm" in labels, labels

@@ -96,6 +96,18 @@ def test_a_small_sweep_writes_its_table_csv_and_plot(tmp_path, capsys):
     assert (out / "sweep.png").stat().st_size > 1000
 
 
+def test_the_sweep_plot_draws_a_rate_of_1_whole(tmp_path, monkeypatch):
+    from fggrl.batch import plots
+
+    kept = []
+    monkeypatch.setattr(plots, "save_png", lambda fig, path, title, dpi: kept.append(fig))
+    row = {"point": "all succeed", **{f"A_{k}": v for k, v in (("rate", 1.0), ("lo", 0.8), ("hi", 1.0))}}
+    plots.sweep_plot([row, {**row, "point": "none", "A_rate": 0.0, "A_lo": 0.0, "A_hi": 0.2}], ["A"], {"A": 0.891},
+                     tmp_path / "s.png")
+    lo, hi = kept[0].axes[0].get_xlim()
+    assert lo < 0 and hi > 1  # the markers at 0 and 1 are not cut in half by the axes' edge
+
+
 def test_unknown_keys_in_grids_and_points_are_named_where_they_are(tmp_path):
     path = write(tmp_path, '[[points]]\nname = "x"\nset = { "learning.readings.p_u" = "max", "robot.wheels" = 4 }\n')
     with pytest.raises(SpecError) as exc:

@@ -98,7 +98,7 @@ def sweep_plot(rows: list[dict], names: list[str], paper: dict, path: str | Path
         if k in paper:
             ax.axvline(paper[k], color="tab:red", lw=1, label="paper")
             ax.legend(loc="lower right", fontsize=7)
-        ax.set_xlim(0, 1)
+        ax.set_xlim(-0.04, 1.04)  # a rate of 0 or 1 drawn whole, its marker and bar not cut at the edge
         ax.set_xticks([0, 0.25, 0.5, 0.75, 1], ["0", "0.25", "0.5", "0.75", "1"], fontsize=7)
         ax.set_title(f"epoch {k}" if k != "all" else "A, C and E together", fontsize=9)
         ax.set_xlabel("success rate (95% Wilson)", fontsize=8)

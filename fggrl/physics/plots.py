@@ -27,9 +27,10 @@ def fall_rate_plot(curves: dict, path: Path | str, title: str = "") -> Path:
                         color=line.get_color(), alpha=0.2, linewidth=0)
         cross = comparison.crossing(0.5)["margin_cm"]
         if cross is not None:
-            ax.axvline(cross, color=line.get_color(), linestyle=":", linewidth=1)
+            ax.axvline(cross, color=line.get_color(), linestyle=":", linewidth=1,
+                       label=f"{label}: 50 % fell at {cross:.2f} cm")
         min_margin = comparison.min_margin_cm
-    ax.axhline(50, color="grey", linewidth=0.8, linestyle="--")
+    ax.axhline(50, color="grey", linewidth=0.8, linestyle="--", label="50 % fell")
     if min_margin is not None:
         ax.axvline(min_margin, color="black", linewidth=0.8, label=f"model's minimum margin ({min_margin:g} cm)")
     ax.set_xlim(-4, 8)
