@@ -12,6 +12,17 @@ settings.register_profile("fggrl", deadline=None, print_blob=True)
 settings.load_profile("fggrl")
 
 
+def pytest_configure(config):
+    """Under pytest-xdist (the README's ``-n auto``), the controller has the episode kernel compiled, or found
+    in the cache, before the workers start: no two workers compile it at once, and no test's stderr holds the
+    "compiling" line because it happened to run first on its worker."""
+    if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
+        from fggrl.episode import Setup
+        from fggrl.kernel.run import load_compiled
+
+        load_compiled(Setup.load())
+
+
 @pytest.fixture(scope="session")
 def installed(tmp_path_factory):
     """A plain install of the checkout (tests/plain_install.py), built afresh once a session."""
