@@ -83,7 +83,8 @@ def run(args) -> int:
             print(f"v={v} {args.objective}: no stable cycle exists ({r['seconds']:.2f} s)")
             continue
         print(f"v={v} {args.objective} = {opt.value:g} cm  (min {opt.min_margin:g}, "
-              f"mean {round(opt.mean_margin, 2):g} cm, {len(opt.cycle)} states; {opt.cyclic_states} states lie on stable cycles; {r['seconds']:.2f} s)")
+              f"mean {round(opt.mean_margin, 2):g} cm, {len(opt.cycle)} states; {opt.cyclic_states} states lie on "
+              f"stable cycles; {r['seconds']:.2f} s)")
         print("    " + " -> ".join(f"{fmt(c, deficient=shown)} {m:g}" for c, m in zip(opt.cycle, opt.margins))
               + f" -> {fmt(opt.cycle[0], deficient=shown)}")
     return 0

@@ -101,10 +101,11 @@ def _search(args) -> int:
         st.check_study(storage, spec, url)
         with EpisodePool(jobs, spec.base.setup(spec.literal)) as pool:
             study = optimize.make_study(spec, storage, url)
-            with Bar(args.trials, "trials", desc="search", initial=min(args.trials, len(optimize.complete(study)))) as bar:
+            held = min(args.trials, len(optimize.complete(study)))  # (a resumed study's bar starts there)
+            with Bar(args.trials, "trials", desc="search", initial=held) as bar:
                 try:
                     ran = optimize.run_search(spec, study, pool, args.trials, url,
-                                              lambda study, *_: bar.reach(len(optimize.complete(study))))
+                                              lambda s, *_: bar.reach(len(optimize.complete(s))))
                 except KeyboardInterrupt as exc:
                     exc.held = f"{len(optimize.complete(study))} of {args.trials}"
                     raise
