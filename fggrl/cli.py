@@ -59,9 +59,11 @@ def main(argv: list[str] | None = None) -> int:
         from fggrl import commands, progress
 
         progress.configure(json=getattr(args, "json", False), forced=getattr(args, "progress", False))
-
         commands.invocation[:] = sys.argv[1:] if argv is None else argv  # cited by every figure it writes
-        return _run(args, command)
+        try:
+            return _run(args, command)
+        finally:
+            progress.configure()  # the rule of this command only (a caller may run more in this process)
     except KeyboardInterrupt as exc:  # a stop signal: the command's clean-up has run on the way here
         what, code = describe(exc)
         print(f"{command}: stopped by {what}", file=sys.stderr)

@@ -80,6 +80,7 @@ def test_run_progress_draws_the_bar_off_a_terminal(capsys, tmp_path, monkeypatch
     assert main([*COMMANDS["run"][0], "--progress"]) == 0
     err = capsys.readouterr().err
     assert FINISHED.search(err) and "30/30" in err, err
+    assert not progress.shown()  # the rule was that command's: the next caller in this process gets the default
 
 
 def test_the_rule():
