@@ -1,6 +1,7 @@
 """What a newcomer trips on: python -m fggrl, --machines for `machines show`, one default seed,
 where the plots went, --jobs capped at the CPUs, the virtual robot's fault flags, the run figure."""
 
+import re
 import subprocess
 import sys
 
@@ -112,12 +113,21 @@ def test_the_run_figure_shows_the_margins_that_matter_falls_and_only_the_steps_r
     marked = sorted(len(c.get_offsets()) for c in margin.collections if c.get_offsets().shape[1:] == (2,))
     assert marked == sorted([len(fell), len(resets)])
     texts = {t.get_text() for t in fig.axes[0].texts}
-    assert texts == {"D", "E"}  # only the epochs the steps cover are named
+    five = {r.legs for r in records if r.epoch == "E"} == {"five"}
+    assert texts == {"D: Eq. 1", "E: Eq. 5" if five else "E: Eq. 1, then Eq. 5"}  # the epochs covered, their reward
+    # the legend counts as the summary table does: every fall was retried or ended its step in a reset
+    legend = fig.legends[0]
+    falls, retries = sum(r.falls for r in records), sum(r.attempts - 1 for r in records)
+    assert legend.get_title().get_text().endswith(f"{falls} falls = {retries} retries + {len(resets)} resets")
+    assert falls == retries + len(resets)
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert f"walked at a retry: {len(fell)} steps ({sum(r.falls for r in fell)} falls before them)" in labels
 
     early = [r for r in run_episode(setup, 0, steps=30)]
     fig = fig4_figure(early, setup.experiment.epochs, min_margin_cm=2.0)
     sixes = [c for c in fig.axes[2].collections if c.get_label().startswith("success 6 cm")]
     assert len(sixes) == 1 and [tuple(p) for p in sixes[0].get_segments()[0]] == [(0.5, 6.0), (30.5, 6.0)]
+    assert {r.v_used for r in early} == {1} and fig.axes[-1].get_ylim() == (0.0, 2.0)  # not 0.96 to 1.04
 
 
 def test_citation_names_this_version_and_the_paper():
@@ -239,7 +249,31 @@ def test_benchmark_agents_makes_the_plot_folder_and_checks_it_before_the_work(mo
     out = tmp_path / "logs" / "bench" / "agents.png"
     assert main(["benchmark", "agents", "--seeds", "1", "--steps", "30", "--jobs", "1", "--json", "--plot",
                  str(out)]) == 0
-    assert out.stat().st_size > 0 and '"seeds": 1' in capsys.readouterr().out
+    text = capsys.readouterr()
+    assert out.stat().st_size > 0 and '"seeds": 1' in text.out and f"plot: {out}" in text.err  # where it went
+
+
+def test_a_legend_below_keeps_every_entry_inside_the_figure():
+    """fggrl.figures.legend_below: ten entries of a wide figure in rows, none cut off, the axes above them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fggrl.figures import legend_below
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for i in range(10):
+        axes[0].plot([0, 1], [i, i], label=f"agent number {i} (legal action set)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    bottom = legend_below(fig, handles, labels)
+    fig.tight_layout(rect=(0, bottom, 1, 0.94))
+    fig.canvas.draw()
+    box = fig.legends[0].get_window_extent()
+    assert len(fig.legends[0].get_texts()) == 10
+    assert 0 <= box.x0 and box.x1 <= fig.bbox.width and 0 <= box.y0
+    assert box.y1 <= min(ax.get_tightbbox().y0 for ax in axes) + 1  # the axes, their labels too, stay above it
+    plt.close(fig)
 
 
 @pytest.mark.parametrize("argv", [["run", "--backend", "mujoco", "--steps", "2", "--no-plot"],
@@ -301,6 +335,15 @@ def test_dips_counts_every_last_ten_step_once():
         assert sum(d.dips[k].values()) == sum(d.dip_sources[k].values()) <= 3 * WINDOW
         assert all(m is None or m <= 6 for m in d.dips[k])
     assert sum(d.cycles.values()) <= 3 and sum(d.e_failed.values()) <= 3
+    # the report reads as a table and sentences, not as Python dicts, and shows the tallies
+    from fggrl.batch.dips import SOURCES, format_report
+
+    text = format_report(d)
+    assert not re.search(r"[{}]|'[\w.-]+': ", text), text
+    for k in "AC":
+        row = next(line.split() for line in text.splitlines() if line.startswith(f"{k} ") and "dips" not in line)
+        assert [int(x) for x in row[1:]] == [3 * WINDOW] + [d.sources[k][s] for s, _ in SOURCES], row
+    assert f"{sum(d.e_failed.values())} of 3 episodes failed" in text
 
 
 def test_a_cycle_is_the_same_whichever_state_it_is_listed_from():
@@ -393,3 +436,18 @@ def test_run_and_log_export_make_their_output_folders(tmp_path, capsys):
     assert main(["run", "--steps", "2", "--no-plot", "--out", str(tmp_path / "file" / "x.mcap")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--out" in err
+
+
+@pytest.mark.parametrize("low", [-0.25, 0.5])
+def test_a_negative_regret_is_explained_where_it_shows(monkeypatch, capsys, low):
+    import fggrl.agents.benchmark as benchmark
+
+    regret = {"mean": low, "ci95": [low, 1.0]}
+    fake = type("B", (), {"to_json": lambda self: {"results": [{"regret_mean": regret, "regret_min": regret}]}})()
+    monkeypatch.setattr(benchmark, "run_benchmark", lambda *a, **k: fake)
+    monkeypatch.setattr(benchmark, "format_report", lambda b: "the report")
+    assert main(["benchmark", "agents", "--jobs", "1"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("the report") and ("A regret below 0" in out) == (low < 0)
+    assert main(["benchmark", "agents", "--jobs", "1", "--json"]) == 0
+    assert "regret below" not in capsys.readouterr().out

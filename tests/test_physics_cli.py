@@ -86,8 +86,9 @@ def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_p
     capsys.readouterr()
     assert main(["check", str(out)]) == 0
     assert "all rules hold" in capsys.readouterr().out
-    assert main(["replay", str(out), "--backend", "sim"]) == 0
-    assert "replay identical" in capsys.readouterr().out
+    assert main(["replay", str(out)]) == 0  # (the default: on the simulated robot, with the MuJoCo robot's falls)
+    text = capsys.readouterr().out
+    assert "replay identical" in text and "real robot" not in text
 
 
 def test_a_diverging_run_stops_in_one_line_with_its_log_kept(tmp_path, capsys):
@@ -179,3 +180,17 @@ def test_compare_plots_the_fall_rate_curve(tmp_path, capsys):
     assert main(["physics", "compare", "--samples", "40", "--transitions", "0", "--jobs", "1", "--plot", str(png)]) == 0
     assert f"figure: {png}" in capsys.readouterr().out
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_fall_rate_plot_names_its_50_percent_lines(tmp_path, monkeypatch):
+    import fggrl.figures
+    from fggrl.physics.compare import Comparison, Row
+    from fggrl.physics.plots import fall_rate_plot
+
+    kept = []
+    monkeypatch.setattr(fggrl.figures, "save_png", lambda fig, path, title, dpi: kept.append(fig))
+    rows = [Row(-1.0, 10, 10, 10), Row(0.0, 10, 10, 8), Row(1.0, 10, 10, 2), Row(2.0, 10, 10, 0)]
+    fall_rate_plot({"standing still": Comparison(40, rows, 2.0)}, tmp_path / "f.png")
+    labels = [t.get_text() for t in kept[0].axes[0].get_legend().get_texts()]
+    cross = Comparison(40, rows, 2.0).crossing(0.5)["margin_cm"]
+    assert "50 % fell" in labels and f"standing still: 50 % fell at {cross:.2f} cm" in labels, labels

@@ -216,6 +216,7 @@ def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: in
     import time
     from fggrl.batch.runner import worker_pool
     from fggrl.episode import Setup
+    from fggrl.progress import track
 
     for a in agents:
         if a not in AGENTS:
@@ -239,9 +240,9 @@ def run_benchmark(agents, seeds: int, steps: int, seed: int, jobs: int, tail: in
                  for s in action_sets for i in range(seeds)]
     if jobs > 1:
         with worker_pool(jobs) as pool:
-            done = list(pool.map(_job, jobs_args))
+            done = list(track(pool.map(_job, jobs_args), len(jobs_args), "runs", desc="benchmark"))
     else:
-        done = [_job(j) for j in jobs_args]
+        done = list(track((_job(j) for j in jobs_args), len(jobs_args), "runs", desc="benchmark"))
     scores: dict = {}
     curves: dict = {}
     for agent, aset, task, i, s, margins in sorted(done, key=lambda d: d[:4]):
@@ -301,12 +302,11 @@ def plot(b: Benchmark, path) -> None:
         ax.axhline(t.optimum_min, color="k", ls=":", lw=1, label="optimum (min margin)")
         ax.set_title(f"{t.name}: mean margin over {b.seeds} seeds", fontsize=10)
         ax.set_xlabel("step (robot iterations)")
-        ax.set_ylabel(f"margin (cm), {window}-step mean; a reset counts 0")
-    from fggrl.figures import save_png
+        ax.set_ylabel(f"margin (cm), {window}-step mean\n(a reset counts 0)")
+    from fggrl.figures import legend_below, save_png
 
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 0.94))
+    fig.tight_layout(rect=(0, legend_below(fig, handles, labels), 1, 0.94))
     save_png(fig, path, f"agents against the exact optimum: {b.steps} steps per run", dpi=110)
     plt.close(fig)
 

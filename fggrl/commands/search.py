@@ -41,10 +41,10 @@ def format_report(result: dict) -> str:
              f"{', '.join(map(str, conf['seeds']))}); per 1000 episodes, deviance summed over {', '.join(names)}:",
              _row("departures", {k: k for k in names}, names, "   deviance (se)  trial  departing at"),
              _row("paper", {k: round(v * 1000) for k, v in result["paper"].items()}, names)]
-    lit = result["literal"]
+    lit = result["literal"]  # (its deviance rounded as the front's are, fggrl.search.front: one value, one figure)
     if lit:
-        lines.append(_row(f"literal ({len(lit['departures'])})", {k: round(1000 * lit["rate"][k]) for k in names},
-                          names, f" {lit['deviance_per_1000']:>8.1f} ({lit['deviance_se']:.1f})"))
+        lines.append(_row(f"default ({len(lit['departures'])})", {k: round(1000 * lit["rate"][k]) for k in names},
+                          names, f" {round(lit['deviance_per_1000'], 2):>8.1f} ({round(lit['deviance_se'], 2):.1f})"))
     for e in result["front"]:
         if e["trial"] is None:
             lines.append(f"{e['count']:<16}(no fully screened trial)")
@@ -57,15 +57,6 @@ def format_report(result: dict) -> str:
         lines += ["", f"profile by the rule ({result['rule']}): trial {prof['trial']}, "
                       f"{prof['count']} departures"]
     return "\n".join(lines)
-
-
-def _progress(study, ran, target, seconds):
-    from fggrl.search.optimize import complete
-
-    held = len(complete(study))
-    rate = ran / max(seconds, 1e-9)
-    eta = (target - held) / rate if rate > 0 else 0.0
-    print(f"{held}/{target} trials, {seconds:.0f} s, about {eta:.0f} s to go", file=sys.stderr, flush=True)
 
 
 def run(args) -> int:
@@ -88,6 +79,8 @@ def _search(args) -> int:
     import json
 
     from fggrl.commands.montecarlo import job_count
+    from fggrl.outputs import no_negative_zero
+    from fggrl.progress import Bar
     from fggrl.search import front as fr
     from fggrl.search import optimize
     from fggrl.search import storage as st
@@ -108,11 +101,14 @@ def _search(args) -> int:
         st.check_study(storage, spec, url)
         with EpisodePool(jobs, spec.base.setup(spec.literal)) as pool:
             study = optimize.make_study(spec, storage, url)
-            try:
-                ran = optimize.run_search(spec, study, pool, args.trials, url, _progress)
-            except KeyboardInterrupt as exc:
-                exc.held = f"{len(optimize.complete(study))} of {args.trials}"
-                raise
+            held = min(args.trials, len(optimize.complete(study)))  # (a resumed study's bar starts there)
+            with Bar(args.trials, "trials", desc="search", initial=held) as bar:
+                try:
+                    ran = optimize.run_search(spec, study, pool, args.trials, url,
+                                              lambda s, *_: bar.reach(len(optimize.complete(s))))
+                except KeyboardInterrupt as exc:
+                    exc.held = f"{len(optimize.complete(study))} of {args.trials}"
+                    raise
             confirmation = confirm(spec, study, pool)
     finally:
         lock.release()
@@ -136,5 +132,5 @@ def _search(args) -> int:
         "confirmed": confirmation["confirmed"], "literal": confirmation["literal"],
         "effects": study_effects(study, spec),
     }
-    print(json.dumps(result, indent=2) if args.json else format_report(result))
+    print(json.dumps(no_negative_zero(result), indent=2) if args.json else format_report(result))
     return 0

@@ -190,7 +190,7 @@ class KernelSetup:
         raise AssertionError(f"the interpreter stopped with code {code}")
 
     def records(self, seed, episode: int = 0) -> list[StepRecord]:
-        """The StepRecords of one episode, as fggrl.batch.engine.run_episode gives them."""
+        """The StepRecords of one episode, as the event-driven runtime gives them (fggrl.runtime.runner)."""
         n, R, RF = self.run(seed)
         c, (m, r) = R[:n].T.tolist(), RF[:n].T.tolist()
         return list(map(StepRecord, repeat(episode), c[k.R_STEP], map(self.epoch_names.__getitem__, c[k.R_EPOCH]),
