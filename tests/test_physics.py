@@ -101,9 +101,10 @@ def test_a_diverging_simulation_is_one_line_and_a_backend_fault(robot, specs):
 
     hw, phys = specs
     # gains and a time step far past stability: it diverges whatever the seeded indefiniteness draws (milder
-    # values diverged for most seeds only, and the test failed on the others)
+    # values diverged for most seeds only, and the test failed on the others); switches that never close, so a
+    # body slammed onto them does not end the settle before the simulation blows up
     wild = dataclasses.replace(phys, timestep_s=0.05, armature_kgm2=0.0, stall_torque_nm=1e4, saturation_rad=1e-3,
-                               no_load_speed_rad_s=1e3)
+                               no_load_speed_rad_s=1e3, switch_force_n=1e12)
     with pytest.raises(PhysicsDiverged, match="diverged"):
         PhysicsRobot(robot, hw, wild, seed=0).stands((3, 3, 3, 0, 0, 5))
     backend = MujocoBackend(robot, hw, wild, seed=0)

@@ -14,6 +14,7 @@ from fggrl.model.geometry import margin_table
 from fggrl.model.state import decode
 from fggrl.physics.mjcf import joint_name, mjcf, switch_name
 from fggrl.physics.robot import FallCriterion, PhysicsRobot, fall_criterion
+from fggrl.physics.spec import FallRule
 from fggrl.physics.variation import NOMINAL, draw
 
 
@@ -21,15 +22,33 @@ def test_the_switches_are_touch_sensors_beneath_the_body_one_per_input(physics, 
     hw, phys = specs
     m = physics.model
     body = m.body("body").id
-    bottom = -phys.body_size_m[2] / 2
+    underside = -phys.body_size_m[2] / 2
     for k in range(1, len(hw.switches.inputs) + 1):
         sensor = m.sensor(switch_name(k))
         assert sensor.type == mujoco.mjtSensor.mjSENS_TOUCH
         site = m.site(switch_name(k))
-        assert m.site_bodyid[site.id] == body and m.site_pos[site.id][2] == pytest.approx(bottom)
         geom = m.geom(switch_name(k))
-        assert m.site_size[site.id][0] > m.geom_size[geom.id][0]  # the sensor's zone encloses the plunger
+        assert m.site_bodyid[site.id] == body and np.allclose(m.site_pos[site.id], m.geom_pos[geom.id])
+        lowest = m.geom_pos[geom.id][2] - m.geom_size[geom.id][0]  # the roller hangs reach_cm below the underside
+        assert lowest == pytest.approx(underside - phys.switch_reach_m)
+        assert m.site_size[site.id][0] > m.geom_size[geom.id][0]  # the sensor's zone encloses the roller
     assert m.nsensor == len(hw.switches.inputs) + 6  # and one on each foot
+
+
+def test_a_tipping_body_lands_on_its_switches_before_a_lifted_foot(physics, specs, robot):
+    """The rollers hang below the lifted feet (2.5 cm up), and nearer the body's centre line: a body tipping about
+    the line of one side's feet reaches the floor with a roller first (docs/physics.md)."""
+    hw, phys = specs
+    from fggrl.hardware.poses import air_target, ground_target
+    from fggrl.physics.mjcf import hip_height_m, switch_centre_z_m
+
+    floor = -hip_height_m(hw, phys) * 100  # the floor, in the body frame of a standing robot, cm
+    roller = (switch_centre_z_m(phys) - phys.switch_radius_m) * 100 - floor
+    lifted = air_target(robot, hw, 2, 0)[2] - phys.foot_radius_m * 100 - floor
+    pivot = ground_target(robot, hw, 5, 3)[0]  # the right feet's line
+    x_switch = min(x for x, _ in phys.switches_m) * 100
+    assert 0 < roller < lifted
+    assert roller / (pivot - x_switch) < lifted / (pivot - air_target(robot, hw, 2, 0)[0])  # the smaller tip angle
 
 
 def test_physics_mjcf_prints_the_model_a_run_uses(robot, specs, physics, capsys, tmp_path):
@@ -42,41 +61,38 @@ def test_physics_mjcf_prints_the_model_a_run_uses(robot, specs, physics, capsys,
     assert (m.nu, m.nsensor) == (18, physics.model.nsensor)
 
 
-def test_a_body_on_the_floor_closes_its_switches_a_standing_one_does_not(physics, specs):
+def test_the_tuck_rests_the_body_on_its_switches_and_the_stand_up_lifts_it_off(physics, specs):
+    """The hardware spec's stand-up, commanded: ``tuck`` (every foot to the return position) lets the body down
+    onto its four switches, no foot on the floor; ``place`` and ``push`` raise it onto the target's feet."""
     hw, phys = specs
+    assert [p.name for p in hw.stand_up][0] == "tuck" and hw.stand_up[0].state == (0,) * 6
     pose = physics.stands((3, 3, 3, 3, 3, 3))
     assert not pose.switches and not pose.fell
-    m, d = physics.model, physics.data
-    physics.stand((0, 0, 0, 0, 0, 0))
-    for n in range(1, 7):  # feet folded up above the body
-        for j, angle in (("femur", 1.4), ("tibia", -0.4)):
-            d.qpos[m.jnt_qposadr[m.joint(joint_name(n, j)).id]] = d.ctrl[m.actuator(joint_name(n, j)).id] = angle
-    d.qpos[2] = phys.body_size_m[2] / 2 + phys.switch_radius_m + 0.002  # the plungers 2 mm above the floor
-    mujoco.mj_forward(m, d)
-    physics.settle(0.1)
-    pose = physics.judge()
-    assert pose.switches == (1, 2, 3, 4) and pose.fell_by is FallCriterion.SWITCH and pose.body_down
+    tuck, *_, stood = physics.stand_up((4, 0, 5, 4, 0, 5))
+    assert tuck.switches == (1, 2, 3, 4) and tuck.feet_down == () and tuck.fell_by is FallCriterion.SWITCH
+    assert tuck.position_cm[2] < pose.position_cm[2] - 0.5  # the body came down
+    assert not stood.switches and not stood.fell and set(stood.feet_down) == {1, 3, 4, 6}
 
 
-def test_a_robot_with_every_leg_lifted_drops_onto_its_feet_and_has_fallen(physics):
+def test_a_robot_with_every_leg_lifted_drops_onto_its_switches(physics):
     pose = physics.stands((0, 0, 0, 0, 0, 0))  # it drops level: the settle must not take it for a body at rest
-    assert pose.fell_by is FallCriterion.LIFTED_FOOT and pose.feet_down == (1, 2, 3, 4, 5, 6)
-    assert pose.tilt_deg < 1 and pose.time_s == pytest.approx(0.5)
+    assert pose.fell_by is FallCriterion.SWITCH and pose.switches == (1, 2, 3, 4) and pose.feet_down == ()
+    assert pose.tilt_deg < 1
 
 
 @given(switch=st.booleans(), settled=st.booleans(), tilt=st.floats(0, 0.2), feet=st.sets(st.integers(1, 6)),
-       supporting=st.sets(st.integers(1, 6)))
-def test_the_fall_rule_tries_switch_then_tilt_then_lifted_foot(switch, settled, tilt, feet, supporting):
+       supporting=st.sets(st.integers(1, 6)), rule=st.sampled_from(FallRule))
+def test_the_fall_rule_tries_switch_then_lifted_foot_then_tilt(switch, settled, tilt, feet, supporting, rule):
     limit = math.radians(3)
-    by = fall_criterion(switch, settled, tilt, limit, feet, supporting)
+    by = fall_criterion(switch, settled, tilt, limit, feet, supporting, rule)
     if switch:
         assert by is FallCriterion.SWITCH
-    elif not settled:
+    elif not settled or rule is FallRule.SWITCH:
         assert by is None  # a statically unstable instant inside the iteration is compensated (section 5.1)
-    elif tilt > limit:
-        assert by is FallCriterion.TILT
+    elif feet - supporting:
+        assert by is FallCriterion.LIFTED_FOOT
     else:
-        assert by is (FallCriterion.LIFTED_FOOT if feet - supporting else None)
+        assert by is (FallCriterion.TILT if tilt > limit else None)
 
 
 def test_a_servo_turns_no_faster_than_its_no_load_speed_and_the_move_waits_for_it(physics, specs):

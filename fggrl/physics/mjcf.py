@@ -6,7 +6,9 @@ spec's mounts, links and limits, the angle conventions of fggrl.hardware.kinemat
 actuator per joint (the servo: its torque clamped at the stall torque, and the motor's back-EMF line
 as the joint's damping, stall torque / no-load speed, so a joint never turns faster than the
 datasheet's no-load speed), a ball foot at each tibia's end, and a floor. The robot's geoms touch the
-floor, never each other.
+floor, never each other. Contacts are condim 3 (sliding friction only: no torsional or rolling
+coefficient is written, since condim 3 ignores them), and a foot's contact uses the foot's friction
+(geom priority), so a randomised robot's drawn friction is the friction MuJoCo applies.
 
 The robot senses as the paper's robot does: the body's switches (``[physics.switches]``) are plungers
 beneath the body, each inside a site with a ``<touch>`` sensor (``switchN``, N = 1.. in the order of
@@ -29,6 +31,9 @@ from fggrl.physics.variation import NOMINAL, Variation
 CM = 0.01
 LINK_RADIUS_M = 0.004  # capsule radius of the drawn links: touches only matter for a robot lying down
 ROBOT, FLOOR = 2, 1  # contype bits: robot geoms collide with the floor and not with each other
+# MuJoCo combines two geoms' friction by taking the larger, unless one geom has the higher priority: then its own
+# is used. The feet have it, so a foot's drawn friction is the contact's, whatever the floor's.
+FOOT_PRIORITY = 1
 SITE_MARGIN = 1.05  # a touch sensor's site encloses its geom: contacts on the geom's surface fall within it
 
 
@@ -63,7 +68,7 @@ def _leg(hw: Hardware, phys: Physics, number: int, var: Variation) -> str:
             <joint name="{names['tibia']}" axis="0 -1 0" range="{_f(tl, th)}"/>
             <geom type="capsule" fromto="0 0 0 {_f(t)} 0 0" size="{r}" mass="{mt}"/>
             <geom name="foot{number}" type="sphere" pos="{_f(t)} 0 0" size="{_f(phys.foot_radius_m)}" mass="0"
-                  friction="{_f(phys.foot_friction + var.friction)} 0.005 0.0001"/>
+                  priority="{FOOT_PRIORITY}" friction="{_f(phys.foot_friction + var.friction)}"/>
             <site name="foot{number}" pos="{_f(t)} 0 0" size="{_f(phys.foot_radius_m * SITE_MARGIN)}"/>
           </body>
         </body>
@@ -75,8 +80,13 @@ def switch_name(k: int) -> str:
     return f"switch{k}"
 
 
+def switch_centre_z_m(phys: Physics) -> float:
+    """Height of a switch's roller centre in the body frame: its lowest point ``reach`` below the underside."""
+    return -phys.body_size_m[2] / 2 - phys.switch_reach_m + phys.switch_radius_m
+
+
 def _switches(phys: Physics) -> str:
-    z = -phys.body_size_m[2] / 2
+    z = switch_centre_z_m(phys)
     r = phys.switch_radius_m
     return "".join(f"""
       <geom name="{switch_name(k)}" type="sphere" pos="{_f(x, y, z)}" size="{_f(r)}" mass="0"/>
@@ -106,7 +116,7 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
   <option timestep="{phys.timestep_s:.9g}" integrator="implicitfast"{gravity}/>
   <default>
     <joint armature="{phys.armature_kgm2:.9g}" damping="{phys.kv:.9g}"/>
-    <geom contype="{ROBOT}" conaffinity="{FLOOR}" friction="{_f(phys.foot_friction)} 0.005 0.0001"/>
+    <geom contype="{ROBOT}" conaffinity="{FLOOR}" condim="3" friction="{_f(phys.foot_friction)}"/>
   </default>
   <worldbody>
     <geom name="floor" type="plane" size="5 5 0.1" contype="{FLOOR}" conaffinity="{ROBOT}"/>

@@ -9,11 +9,13 @@ proportional band of its target (the servo's torque and speed limits, fggrl.phys
 the serial robot's move timeout. ``stand`` puts the robot directly in a state (the tuck / place / push
 of the real stand-up is not simulated).
 
-Falls are sensed as the robot senses them (``fall_criterion``, the spec's rule): the body's switches
-are touch sensors, latched (as the SSC-32's AL..DL inputs latch a closure), so a switch closed at any
-moment of an iteration is a fall (``switch``); after the settle, a body tilted past the spec's limit
-(``tilt``) or resting on the foot of a leg that should be lifted (``lifted_foot``: a foot's touch
-sensor) has fallen too. Each fall records the criterion that decided it, the first of these that holds.
+Falls are sensed as the robot senses them (``fall_criterion``, the spec's ``fall_rule``): the body's
+switches are touch sensors on the rollers of levers beneath the body, latched (as the SSC-32's AL..DL
+inputs latch a closure), so a switch closed at any moment of an iteration is a fall (``switch``, the
+only criterion of the paper's robot and of the rule ``switch``); under the rule ``sensors``, after the
+settle a body resting on the foot of a leg that should be lifted (``lifted_foot``: a foot's touch
+sensor) or tilted past the spec's limit (``tilt``) has fallen too. Each fall records the criterion that
+decided it, the first of these that holds.
 The settle ends early once the body has come to rest (turning slower than ``physics.rest_deg_s``, and
 not speeding up by that much within a servo frame, its centre moving and speeding up no more than its
 ends would at that rate, at two frames in a row); the simulated clock still counts the whole settle.
@@ -42,7 +44,7 @@ from fggrl.hardware.spec import JOINTS, Hardware
 from fggrl.model.geometry import Robot
 from fggrl.model.state import RETURN
 from fggrl.physics.mjcf import hip_height_m, joint_name, mjcf, switch_name
-from fggrl.physics.spec import Physics
+from fggrl.physics.spec import FallRule, Physics
 from fggrl.physics.variation import NOMINAL, Variation
 
 SERVO_FRAME_S = 0.020  # hobby servos take a new pulse every 20 ms (50 Hz): the target's update period
@@ -58,22 +60,24 @@ class FallCriterion(StrEnum):
     """What decided a fall, in the order the rule tries them."""
 
     SWITCH = "switch"  # a body switch closed (the paper's robot senses a fall so, section 7)
-    TILT = "tilt"  # after the settle: the body tilted past physics.tilt_limit_deg
     LIFTED_FOOT = "lifted_foot"  # after the settle: the body rests on the foot of a leg that should be lifted
+    TILT = "tilt"  # after the settle: the body tilted past physics.tilt_limit_deg
 
 
 def fall_criterion(switch_closed: bool, settled: bool, tilt_rad: float, tilt_limit_rad: float,
-                   feet_down, supporting) -> FallCriterion | None:
-    """The spec's fall rule: a body switch closed at any moment; after the settle, a tilt past the limit or a
-    foot down that should be lifted. The first criterion that holds, or None (the robot stands)."""
+                   feet_down, supporting, rule: FallRule = FallRule.SENSORS) -> FallCriterion | None:
+    """The fall rule: a body switch closed at any moment; with ``FallRule.SENSORS``, after the settle also a foot
+    down that should be lifted, or a tilt past the limit. The first criterion that holds, or None (it stands).
+    ``FallRule.SWITCH`` is the paper's robot's own sense (section 7: "when one of these switches is closed, the
+    robot is considered to fall down")."""
     if switch_closed:
         return FallCriterion.SWITCH
-    if not settled:
+    if not settled or rule is FallRule.SWITCH:
         return None
-    if tilt_rad > tilt_limit_rad:
-        return FallCriterion.TILT
     if set(feet_down) - set(supporting):
         return FallCriterion.LIFTED_FOOT
+    if tilt_rad > tilt_limit_rad:
+        return FallCriterion.TILT
     return None
 
 
@@ -168,6 +172,26 @@ class PhysicsRobot:
         self.time_s = 0.0
         self.latched = set()
 
+    def stand_up(self, legs, deficient=()) -> list[Pose]:
+        """The hardware spec's stand-up sequence (``[[stand_up]]``: tuck, place, push), simulated from wherever the
+        robot is, then the feet on state ``legs``; the pose after each (its switches: those closed during it).
+        The tuck lets the body down onto its switches; the serial robot's stand-up (fggrl.backends.serial)."""
+        from fggrl.hardware.poses import state_feet
+
+        self.deficient = tuple(deficient)
+        poses = []
+        for pose in self.hw.stand_up:
+            self.latched = set()
+            target = tuple(legs) if pose.state is None else pose.state
+            self.move(state_feet(self.robot, self.hw, target, pose.lift_cm), pose.ms / 1000, watch=False)
+            poses.append(self.judge())
+        self.latched = set()
+        self.move(state_feet(self.robot, self.hw, tuple(legs)), self.hw.moves.touchdown_ms / 1000, watch=False)
+        self.settle(self.phys.settle_s)
+        poses.append(self.judge(self.supporting(legs)))
+        self.latched = set()
+        return poses
+
     def _servo(self, leg: int, q: np.ndarray) -> np.ndarray:
         """Where the servos of ``leg`` put its joints when commanded ``q``: their offsets and backlash."""
         return q if self._nominal else q + self._offset[leg - 1] + self._play[leg - 1]
@@ -177,10 +201,12 @@ class PhysicsRobot:
         if b.any():
             self._play = self.rng.uniform(-b / 2, b / 2)
 
-    def move(self, feet: Mapping[int, Foot], seconds: float) -> bool:
+    def move(self, feet: Mapping[int, Foot], seconds: float, watch: bool = True) -> bool:
         """Ramp the joint targets of the legs in ``feet`` to their foot targets over ``seconds``, then wait
         until the servos are there (each joint within the servo's proportional band of its target), at most
-        the serial robot's move timeout. False if a body switch closed (the iteration stops: a fall)."""
+        the serial robot's move timeout. False if a body switch closed (the iteration stops: a fall); with
+        ``watch`` False the switches are latched but the move goes on (the stand-up, which lets the body
+        down onto them)."""
         d = self.data
         legs = [leg for leg in feet]
         acts = self._act[[leg - 1 for leg in legs]]
@@ -190,12 +216,12 @@ class PhysicsRobot:
         frames = max(1, round(seconds / (self._frame * self.phys.timestep_s)))
         for k in range(1, frames + 1):
             d.ctrl[acts] = start + (goal - start) * (k / frames)
-            if not self._step(self._frame):
+            if not self._step(self._frame) and watch:
                 return False
         waited = 0.0
         while (np.abs(d.qpos[qadr] - goal) > self.phys.saturation_rad).any() and \
                 waited < self.hw.serial.move_timeout_ms / 1000:
-            if not self._step(self._frame):
+            if not self._step(self._frame) and watch:
                 return False
             waited += self._frame * self.phys.timestep_s
         return True
@@ -249,7 +275,7 @@ class PhysicsRobot:
         tilt = math.acos(max(-1.0, min(1.0, zz)))
         settled = supporting is not None
         by = fall_criterion(bool(self.latched), settled, tilt, self.phys.tilt_limit_rad, feet,
-                            supporting if settled else ())
+                            supporting if settled else (), self.phys.fall_rule)
         x, y, z = (float(v) / CM for v in d.qpos[:3])
         return Pose((round(x, 3), round(y, 3), round(z, 3)), round(math.degrees(tilt), 3), feet,
                     tuple(sorted(self.latched)), by, round(self.time_s, 6))

@@ -13,12 +13,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 
 from fggrl.errors import SpecError
 from fggrl.hardware.spec import Hardware, hardware_from_dict
 from fggrl.specs.paths import spec_path
 from fggrl.specs.schema import Field, ListOf, read_toml, validate_table
+
+class FallRule(StrEnum):
+    """Which sensors say the robot fell (fggrl.physics.robot.fall_criterion)."""
+
+    SWITCH = "switch"  # a body switch closed: the paper's robot's only sense (section 7)
+    SENSORS = "sensors"  # a switch, or after the settle a body on a lifted foot or tilted past tilt_limit_deg
+
 
 POSITIVE = dict(minimum=0.0)  # with _positive() below: strictly above zero
 # simulated time per probe: settle_ms / timestep_ms physics steps per state stood, for each of 46,656 states
@@ -30,6 +38,8 @@ PHYSICS_SCHEMA = {
     "settle_ms": Field(float, **SETTLE_MS),
     "rest_deg_s": Field(float, **POSITIVE, doc="the settle ends early once the body turns slower than this"),
     "tilt_limit_deg": Field(float, **POSITIVE, maximum=90.0),
+    "fall_rule": Field(str, required=False, default=str(FallRule.SWITCH), choices=tuple(str(r) for r in FallRule),
+                       doc="what says a run's robot fell: its switches (the paper's), or any of its sensors"),
     "body": Field({
         "mass_kg": Field(float, **POSITIVE),
         "size_cm": Field(ListOf(float, min_len=3, max_len=3), doc="width (x), length (y), height (z) of the box"),
@@ -37,8 +47,9 @@ PHYSICS_SCHEMA = {
     "switches": Field({
         "position_cm": Field(ListOf(ListOf(float, min_len=2, max_len=2), min_len=1, max_len=8),
                              doc="x, y of each switch beneath the body, one per switches.inputs"),
-        "radius_cm": Field(float, **POSITIVE, doc="the plunger: a sphere this size, its centre on the underside"),
-        "operating_force_n": Field(float, **POSITIVE, doc="the force on the plunger that closes the switch"),
+        "radius_cm": Field(float, **POSITIVE, doc="the lever's roller: a sphere this size"),
+        "reach_cm": Field(float, **POSITIVE, doc="how far the roller's lowest point hangs below the body's underside"),
+        "operating_force_n": Field(float, **POSITIVE, doc="the force on the roller that closes the switch"),
     }),
     "links": Field({
         "coxa_kg": Field(float, **POSITIVE),
@@ -73,7 +84,8 @@ PHYSICS_SCHEMA = {
 # keys that must be strictly positive (a zero mass, time step or torque is no robot)
 _STRICTLY_POSITIVE = ("timestep_ms", "settle_ms", "rest_deg_s", "tilt_limit_deg", "body.mass_kg", "links.coxa_kg",
                       "links.femur_kg", "links.tibia_kg", "servo.stall_torque_nm", "servo.no_load_speed_deg_s", "servo.saturation_deg",
-                      "foot.radius_cm", "switches.radius_cm", "switches.operating_force_n")
+                      "foot.radius_cm", "switches.radius_cm", "switches.reach_cm",
+                      "switches.operating_force_n")
 
 
 @dataclass(frozen=True)
@@ -105,9 +117,11 @@ class Physics:
     armature_kgm2: float
     foot_radius_m: float
     foot_friction: float
+    fall_rule: FallRule = FallRule.SWITCH  # what says a run's robot fell
     rest_rad_s: float = 0.0  # the settle ends once the body turns slower than this (0: never early)
     switches_m: tuple[tuple[float, float], ...] = ()  # x, y of each body switch (its plunger's centre underneath)
     switch_radius_m: float = 0.005
+    switch_reach_m: float = 0.005  # the roller's lowest point this far below the body's underside
     switch_force_n: float = 0.5  # a switch is closed from this force on
     servo_source: str = ""
     com_sd_m: float = 0.0  # each iteration the body's centre of mass moves by N(0, this) in x and y
@@ -163,6 +177,13 @@ def _check(data: dict, hw_raw: dict, path, prefix: str) -> None:
     if len(data["switches"]["position_cm"]) != len(inputs):
         bad("switches.position_cm", f"{len(data['switches']['position_cm'])} switches, but switches.inputs "
                                     f"names {len(inputs)}: one position per input")
+    reach, radius = data["switches"]["reach_cm"], data["switches"]["radius_cm"]
+    clearance = height + data["foot"]["radius_cm"] - half - reach  # the roller above the floor, standing
+    if clearance <= 0:
+        bad("switches.reach_cm", f"{reach:g} cm puts the rollers {-clearance:g} cm into the floor of a standing "
+                                 f"robot (its underside is {height + data['foot']['radius_cm'] - half:g} cm up)")
+    if reach < radius:
+        bad("switches.reach_cm", f"{reach:g} cm is less than the roller's radius (switches.radius_cm = {radius:g})")
     w, length = data["body"]["size_cm"][:2]
     for i, (x, y) in enumerate(data["switches"]["position_cm"]):
         if abs(x) > w / 2 or abs(y) > length / 2:
@@ -186,14 +207,16 @@ def physics_from_dict(data: dict, hw_raw: dict, path, prefix: str = "physics") -
     b, ln, sv, ft, sw, tl = (data[k] for k in ("body", "links", "servo", "foot", "switches", "tolerances"))
     return Physics(timestep_s=data["timestep_ms"] / 1000, settle_s=data["settle_ms"] / 1000,
                    rest_rad_s=math.radians(data["rest_deg_s"]),
-                   tilt_limit_rad=math.radians(data["tilt_limit_deg"]), body_mass_kg=b["mass_kg"],
+                   tilt_limit_rad=math.radians(data["tilt_limit_deg"]), fall_rule=FallRule(data["fall_rule"]),
+                   body_mass_kg=b["mass_kg"],
                    body_size_m=tuple(x / 100 for x in b["size_cm"]),
                    link_masses_kg=(ln["coxa_kg"], ln["femur_kg"], ln["tibia_kg"]),
                    stall_torque_nm=sv["stall_torque_nm"], no_load_speed_rad_s=math.radians(sv["no_load_speed_deg_s"]),
                    saturation_rad=math.radians(sv["saturation_deg"]), armature_kgm2=sv["armature_kgm2"],
                    foot_radius_m=ft["radius_cm"] / 100, foot_friction=ft["friction"],
                    switches_m=tuple((x / 100, y / 100) for x, y in sw["position_cm"]),
-                   switch_radius_m=sw["radius_cm"] / 100, switch_force_n=sw["operating_force_n"],
+                   switch_radius_m=sw["radius_cm"] / 100,
+                   switch_reach_m=sw["reach_cm"] / 100, switch_force_n=sw["operating_force_n"],
                    servo_source=sv["source"], com_sd_m=data["indefiniteness"]["com_sd_cm"] / 100,
                    tolerances=Tolerances(link_m=tl["link_cm"] / 100, mass_fraction=tl["mass_pct"] / 100,
                                          friction=tl["friction"], servo_offset_rad=math.radians(tl["servo_offset_deg"]),
@@ -210,4 +233,4 @@ def load_physics(path: Path | str | None = None) -> tuple[Hardware, Physics]:
     return hw, physics_from_dict(raw.get("physics"), raw, path)
 
 
-__all__ = ["Physics", "Tolerances", "PHYSICS_SCHEMA", "physics_from_dict", "load_physics"]
+__all__ = ["Physics", "Tolerances", "FallRule", "PHYSICS_SCHEMA", "physics_from_dict", "load_physics"]
