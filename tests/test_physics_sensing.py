@@ -138,6 +138,12 @@ def test_a_randomised_robot_lies_within_the_spec_tolerances(specs, seed, index):
     assert np.abs(v.servo_offset_rad).max() <= t.servo_offset_rad
     assert np.min(v.backlash_rad) >= 0 and np.max(v.backlash_rad) <= t.backlash_rad
     assert 0 <= v.floor_slope_rad <= t.floor_slope_rad
+    assert np.abs(v.com_offset_m).max() <= t.com_offset_m
+    assert v.battery_v is None or t.battery_v[0] <= v.battery_v <= t.battery_v[1]
+    assert np.abs(np.array(v.gain_scale) - 1).max() <= t.gain_fraction
+    assert np.min(v.deadband_rad) >= 0 and np.max(v.deadband_rad) <= t.deadband_rad
+    assert 0 <= v.latency_s <= t.latency_s and abs(v.contact_scale - 1) <= t.contact_softness
+    assert len(v.switch_force_scale) == 4 and np.abs(np.array(v.switch_force_scale) - 1).max() <= t.switch_force_fraction
     g = np.array(v.gravity())
     assert np.linalg.norm(g) == pytest.approx(9.81)
     assert math.atan2(math.hypot(g[0], g[1]), -g[2]) == pytest.approx(v.floor_slope_rad, abs=1e-12)
@@ -154,8 +160,40 @@ def test_the_mjcf_of_a_randomised_robot_is_built_as_drawn(robot, specs):
         assert np.linalg.norm(m.body_pos[tibia]) * 100 == pytest.approx(hw.leg(n).femur_cm + v.link_cm[n - 1][1])
     assert m.body_mass[m.body("body").id] == pytest.approx(phys.body_mass_kg * v.mass_scale[0])
     assert not np.allclose(m.opt.gravity, nominal.opt.gravity) and np.allclose(nominal.opt.gravity, (0, 0, -9.81))
+    torque, speed = phys.servo_at(v.battery_v)
+    assert phys.stall_torque_nm < torque < phys.stall_torque_6v_nm  # its battery between 4.8 and 6 V
+    for n in range(1, 7):
+        for k, j in enumerate(("coxa", "femur", "tibia")):
+            a = m.actuator(joint_name(n, j)).id
+            assert m.actuator_gainprm[a][0] == pytest.approx(torque / phys.saturation_rad * v.gain_scale[n - 1][k])
+            assert m.actuator_forcerange[a][1] == pytest.approx(torque)
+            assert m.dof_damping[m.jnt_dofadr[m.joint(joint_name(n, j)).id]] == pytest.approx(torque / speed)
+    floor = m.geom("floor").id
+    assert m.geom_solref[floor][0] == pytest.approx(phys.contact_timeconst_s * v.contact_scale)
+    assert m.geom_solimp[floor][2] == pytest.approx(phys.contact_width_m * v.contact_scale)
     pose = PhysicsRobot(robot, hw, phys, variation=v).stands((3, 3, 3, 3, 3, 3))
     assert not pose.fell and pose.tilt_deg < 2  # a robot within tolerance still stands well inside its polygon
+
+
+def test_a_randomised_robots_feet_meet_the_floor_with_their_drawn_friction(robot, specs):
+    """MuJoCo takes the larger of two geoms' friction unless one has priority: the feet have it, so a foot drawn
+    below the floor's friction keeps its own (read from the contacts, not from the draw)."""
+    hw, phys = specs
+    seen = []
+    for k in range(6):
+        v = draw(phys.tolerances, 1, k)
+        pr = PhysicsRobot(robot, hw, phys, variation=v)
+        pr.stands((3, 3, 3, 3, 3, 3))
+        m, d = pr.model, pr.data
+        feet = {m.geom(f"foot{n}").id for n in range(1, 7)}
+        floor = m.geom("floor").id
+        contacts = [d.contact[i] for i in range(d.ncon) if {d.contact[i].geom1, d.contact[i].geom2} & feet]
+        assert len(contacts) >= 3  # a drawn robot's legs differ: it may stand on five
+        for c in contacts:
+            assert floor in (c.geom1, c.geom2) and c.dim == 3
+            assert c.friction[0] == pytest.approx(phys.foot_friction + v.friction)
+        seen.append(phys.foot_friction + v.friction)
+    assert min(seen) < phys.foot_friction < max(seen)  # draws on both sides of the floor's own friction
 
 
 def test_the_settle_ends_early_only_at_rest(robot, specs):

@@ -50,8 +50,16 @@ def _f(*xs: float) -> str:
     return " ".join(f"{x:.9g}" for x in xs)
 
 
+def servo_gains(phys: Physics, var: Variation, leg: int, k: int) -> tuple[float, float, float]:
+    """(kp, kv, stall torque) of joint ``k`` of ``leg``'s servo on robot ``var``: its battery's torque and speed
+    (fggrl.physics.spec.Physics.servo_at), its gain's scatter."""
+    torque, speed = phys.servo_at(var.battery_v)
+    return torque / phys.saturation_rad * var.gain_scale[leg - 1][k], torque / speed, torque
+
+
 def _leg(hw: Hardware, phys: Physics, number: int, var: Variation) -> str:
     lh = hw.leg(number)
+    kv = [servo_gains(phys, var, number, k)[1] for k in range(3)]
     mc, mf, mt = (m * k for m, k in zip(phys.link_masses_kg, var.mass_scale[1 + 3 * (number - 1):4 + 3 * (number - 1)]))
     (cl, ch), (fl, fh), (tl, th) = lh.limits
     c, f, t = lh.coxa_cm * CM, lh.femur_cm * CM, lh.tibia_cm * CM
@@ -59,13 +67,13 @@ def _leg(hw: Hardware, phys: Physics, number: int, var: Variation) -> str:
     names = {j: joint_name(number, j) for j in JOINTS}
     return f"""
       <body name="{names['coxa']}" pos="{_f(*(x * CM for x in lh.mount))}" euler="0 0 {lh.yaw:.12g}">
-        <joint name="{names['coxa']}" axis="0 0 1" range="{_f(cl, ch)}"/>
+        <joint name="{names['coxa']}" axis="0 0 1" range="{_f(cl, ch)}" damping="{kv[0]:.9g}"/>
         <geom type="capsule" fromto="0 0 0 {_f(c)} 0 0" size="{r}" mass="{mc}"/>
         <body name="{names['femur']}" pos="{_f(c)} 0 0">
-          <joint name="{names['femur']}" axis="0 -1 0" range="{_f(fl, fh)}"/>
+          <joint name="{names['femur']}" axis="0 -1 0" range="{_f(fl, fh)}" damping="{kv[1]:.9g}"/>
           <geom type="capsule" fromto="0 0 0 {_f(f)} 0 0" size="{r}" mass="{mf}"/>
           <body name="{names['tibia']}" pos="{_f(f)} 0 0">
-            <joint name="{names['tibia']}" axis="0 -1 0" range="{_f(tl, th)}"/>
+            <joint name="{names['tibia']}" axis="0 -1 0" range="{_f(tl, th)}" damping="{kv[2]:.9g}"/>
             <geom type="capsule" fromto="0 0 0 {_f(t)} 0 0" size="{r}" mass="{mt}"/>
             <geom name="foot{number}" type="sphere" pos="{_f(t)} 0 0" size="{_f(phys.foot_radius_m)}" mass="0"
                   priority="{FOOT_PRIORITY}" friction="{_f(phys.foot_friction + var.friction)}"/>
@@ -100,10 +108,14 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
     w, length, h = phys.body_size_m
     built = variation.built(hw)
     legs = "".join(_leg(built, phys, n, variation) for n in range(1, 7))
+    gains = {(n, k): servo_gains(phys, variation, n, k) for n in range(1, 7) for k in range(3)}
     actuators = "\n".join(
-        f'    <position name="{joint_name(n, j)}" joint="{joint_name(n, j)}" kp="{phys.kp:.9g}" '
-        f'forcerange="{_f(-phys.stall_torque_nm, phys.stall_torque_nm)}" ctrlrange="{_f(*hw.leg(n).limits[k])}"/>'
+        f'    <position name="{joint_name(n, j)}" joint="{joint_name(n, j)}" kp="{gains[n, k][0]:.9g}" '
+        f'forcerange="{_f(-gains[n, k][2], gains[n, k][2])}" ctrlrange="{_f(*hw.leg(n).limits[k])}"/>'
         for n in range(1, 7) for k, j in enumerate(JOINTS))
+    c = variation.contact_scale
+    contact = (f'solref="{_f(phys.contact_timeconst_s * c, phys.contact_dampratio)}" '
+               f'solimp="{_f(*phys.contact_impedance, phys.contact_width_m * c)}"')
     sensors = "\n".join([f'    <touch name="{switch_name(k)}" site="{switch_name(k)}"/>'
                          for k in range(1, len(phys.switches_m) + 1)]
                         + [f'    <touch name="foot{n}" site="foot{n}"/>' for n in range(1, 7)])
@@ -115,8 +127,8 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{phys.timestep_s:.9g}" integrator="implicitfast"{gravity}/>
   <default>
-    <joint armature="{phys.armature_kgm2:.9g}" damping="{phys.kv:.9g}"/>
-    <geom contype="{ROBOT}" conaffinity="{FLOOR}" condim="3" friction="{_f(phys.foot_friction)}"/>
+    <joint armature="{phys.armature_kgm2:.9g}"/>
+    <geom contype="{ROBOT}" conaffinity="{FLOOR}" condim="3" friction="{_f(phys.foot_friction)}" {contact}/>
   </default>
   <worldbody>
     <geom name="floor" type="plane" size="5 5 0.1" contype="{FLOOR}" conaffinity="{ROBOT}"/>
@@ -135,4 +147,4 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
 """
 
 
-__all__ = ["mjcf", "joint_name", "switch_name", "hip_height_m"]
+__all__ = ["mjcf", "joint_name", "switch_name", "hip_height_m", "servo_gains", "switch_centre_z_m"]

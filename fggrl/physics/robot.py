@@ -128,6 +128,15 @@ class PhysicsRobot:
         self.latched: set[int] = set()  # switches closed since the iteration (or the stand) began
         self._body = m.body("body").id
         self._com = m.body_ipos[self._body].copy()
+        if any(variation.com_offset_m):  # the centre of mass as built (fggrl.physics.variation)
+            self._com = self._com + (*variation.com_offset_m, 0.0)
+            m.body_ipos[self._body] = self._com
+            m.body_sameframe[self._body] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE  # else ipos is skipped
+        force = np.full(len(phys.switches_m), phys.switch_force_n)
+        if variation.switch_force_scale:
+            force = force * np.array(variation.switch_force_scale[:len(force)])
+        self._switch_force = force  # each switch closes from its own operating force
+        self._latency = round(variation.latency_s / phys.timestep_s)  # steps before a commanded move starts
         self._offset = np.array(variation.servo_offset_rad)  # (leg, joint): the servo's zero is off by this
         self._play = np.zeros((6, 3))  # where each gear rests within its backlash now
         self._nominal = variation.nominal
@@ -197,9 +206,13 @@ class PhysicsRobot:
         return q if self._nominal else q + self._offset[leg - 1] + self._play[leg - 1]
 
     def _draw_play(self) -> None:
+        """Where each servo stops now: anywhere within its backlash and within its deadband."""
         b = np.array(self.variation.backlash_rad)
         if b.any():
             self._play = self.rng.uniform(-b / 2, b / 2)
+        db = np.array(self.variation.deadband_rad)
+        if db.any():
+            self._play = self._play + self.rng.uniform(-db / 2, db / 2)
 
     def move(self, feet: Mapping[int, Foot], seconds: float, watch: bool = True) -> bool:
         """Ramp the joint targets of the legs in ``feet`` to their foot targets over ``seconds``, then wait
@@ -214,6 +227,8 @@ class PhysicsRobot:
         start = d.ctrl[acts].copy()
         goal = np.array([self._servo(leg, self.angles(leg, self._held(leg, feet[leg]))) for leg in legs])
         frames = max(1, round(seconds / (self._frame * self.phys.timestep_s)))
+        if self._latency and not self._step(self._latency) and watch:  # the command reaches the servos late
+            return False
         for k in range(1, frames + 1):
             d.ctrl[acts] = start + (goal - start) * (k / frames)
             if not self._step(self._frame) and watch:
@@ -257,7 +272,7 @@ class PhysicsRobot:
             what = _LAST_WARNING[0] or ("NaN or Inf in the accelerations" if bad else "NaN in the positions")
             raise PhysicsDiverged(f"the physics diverged within t = {self.time_s:.3f} s ({what.rstrip('. ')}; "
                                   f"time step {m.opt.timestep * 1000:g} ms too large, or the spec's masses or gains?)")
-        closed = d.sensordata[self._switch] >= self.phys.switch_force_n
+        closed = d.sensordata[self._switch] >= self._switch_force
         if closed.any():
             self.latched.update(int(k) + 1 for k in np.flatnonzero(closed))
             return False

@@ -61,7 +61,17 @@ PHYSICS_SCHEMA = {
         "no_load_speed_deg_s": Field(float, **POSITIVE),
         "saturation_deg": Field(float, **POSITIVE),
         "armature_kgm2": Field(float, minimum=0.0),
+        "stall_torque_6v_nm": Field(float, **POSITIVE, doc="the datasheet's stall torque at 6 V (4.8 V: stall_torque_nm)"),
+        "no_load_speed_6v_deg_s": Field(float, **POSITIVE, doc="the datasheet's no-load speed at 6 V"),
         "source": Field(str, doc="where the torque and speed come from (a datasheet)"),
+    }),
+    "contact": Field({  # MuJoCo's soft contact: solref (time constant, damping ratio), solimp (d0, d_width, width)
+        "timeconst_ms": Field(float, **POSITIVE, maximum=1000.0, why="a contact that takes a second to push back is "
+                                                                     "no floor"),
+        "dampratio": Field(float, **POSITIVE, maximum=10.0),
+        "impedance": Field(ListOf(float, min_len=2, max_len=2), minimum=0.0001, maximum=0.9999,
+                           why="MuJoCo's impedance lies within (0, 1)", doc="solimp d0 and d_width"),
+        "width_mm": Field(float, **POSITIVE, maximum=100.0),
     }),
     "foot": Field({
         "radius_cm": Field(float, **POSITIVE),
@@ -78,6 +88,21 @@ PHYSICS_SCHEMA = {
         "backlash_deg": Field(float, minimum=0.0, doc="each servo's play (width); the gear rests anywhere in it"),
         "floor_slope_deg": Field(float, minimum=0.0, maximum=10.0, why="a floor, not a ramp",
                                  doc="the floor's slope, in a random direction"),
+        "com_offset_cm": Field(float, minimum=0.0, maximum=5.0, why="the centre of mass of a body 9 cm wide",
+                               doc="the body's centre of mass off by up to this in x and y, fixed for the robot"),
+        "battery_v": Field(ListOf(float, min_len=2, max_len=2), minimum=4.8, maximum=6.0,
+                           why="the datasheet gives the servo at 4.8 and 6 V only",
+                           doc="the servos' supply: torque and speed linear between the datasheet's figures"),
+        "gain_pct": Field(float, minimum=0.0, maximum=90.0, why="a servo's gain stays above zero",
+                          doc="each servo's proportional gain"),
+        "deadband_deg": Field(float, minimum=0.0, maximum=10.0, doc="each servo's deadband (width); it stops anywhere "
+                                                                    "in it"),
+        "latency_ms": Field(float, minimum=0.0, maximum=1000.0, why="a command a second late is a fault, not a "
+                                                                    "tolerance", doc="the delay before a move starts"),
+        "contact_softness_pct": Field(float, minimum=0.0, maximum=90.0, why="a contact stays a contact",
+                                      doc="the contacts' time constant and width, scaled together"),
+        "switch_force_pct": Field(float, minimum=0.0, maximum=90.0, why="a switch that closes at no force is no "
+                                                                        "switch", doc="each switch's operating force"),
     }),
 }
 
@@ -90,8 +115,9 @@ _STRICTLY_POSITIVE = ("timestep_ms", "settle_ms", "rest_deg_s", "tilt_limit_deg"
 
 @dataclass(frozen=True)
 class Tolerances:
-    """How far a real robot may be from the spec: each figure drawn uniformly within +- its tolerance
-    (fggrl.physics.variation). SI units."""
+    """How far a real robot may be from the spec: each figure drawn uniformly within its range, once per robot
+    (the backlash and deadband: where the gear stops, redrawn at each stand and iteration; fggrl.physics.variation).
+    SI units."""
 
     link_m: float
     mass_fraction: float
@@ -99,6 +125,28 @@ class Tolerances:
     servo_offset_rad: float
     backlash_rad: float
     floor_slope_rad: float
+    com_offset_m: float = 0.0
+    battery_v: tuple[float, float] = (4.8, 4.8)
+    gain_fraction: float = 0.0
+    deadband_rad: float = 0.0
+    latency_s: float = 0.0
+    contact_softness: float = 0.0
+    switch_force_fraction: float = 0.0
+
+    def ranges(self) -> dict[str, list[float]]:
+        """Every drawn parameter with its range, in the spec's units (``compare --json``'s ``tolerances``)."""
+        def pm(x: float, k: int = 6) -> list[float]:
+            return [round(-x, k), round(x, k)]
+
+        return {"link_cm": pm(self.link_m * 100), "mass_pct": pm(self.mass_fraction * 100),
+                "friction": pm(self.friction), "servo_offset_deg": pm(math.degrees(self.servo_offset_rad)),
+                "backlash_deg": [0.0, round(math.degrees(self.backlash_rad), 6)],
+                "floor_slope_deg": [0.0, round(math.degrees(self.floor_slope_rad), 6)],
+                "com_offset_cm": pm(self.com_offset_m * 100), "battery_v": list(self.battery_v),
+                "gain_pct": pm(self.gain_fraction * 100), "deadband_deg": [0.0, round(math.degrees(self.deadband_rad), 6)],
+                "latency_ms": [0.0, round(self.latency_s * 1000, 6)],
+                "contact_softness_pct": pm(self.contact_softness * 100),
+                "switch_force_pct": pm(self.switch_force_fraction * 100)}
 
 
 @dataclass(frozen=True)
@@ -124,9 +172,24 @@ class Physics:
     switch_reach_m: float = 0.005  # the roller's lowest point this far below the body's underside
     switch_force_n: float = 0.5  # a switch is closed from this force on
     servo_source: str = ""
+    stall_torque_6v_nm: float = 0.0  # the datasheet's figures at 6 V (0: as at 4.8 V)
+    no_load_speed_6v_rad_s: float = 0.0
+    contact_timeconst_s: float = 0.02  # MuJoCo's solref and solimp (its defaults)
+    contact_dampratio: float = 1.0
+    contact_impedance: tuple[float, float] = (0.9, 0.95)
+    contact_width_m: float = 0.001
     com_sd_m: float = 0.0  # each iteration the body's centre of mass moves by N(0, this) in x and y
     tolerances: Tolerances | None = None
     source: str = ""
+
+    def servo_at(self, volts: float | None = None) -> tuple[float, float]:
+        """(stall torque N m, no-load speed rad/s) at a supply of ``volts``: linear between the datasheet's 4.8 V
+        and 6 V figures (None: 4.8 V, the spec's nominal)."""
+        if volts is None or not self.stall_torque_6v_nm:
+            return self.stall_torque_nm, self.no_load_speed_rad_s
+        t = (volts - 4.8) / 1.2
+        return (self.stall_torque_nm + t * (self.stall_torque_6v_nm - self.stall_torque_nm),
+                self.no_load_speed_rad_s + t * (self.no_load_speed_6v_rad_s - self.no_load_speed_rad_s))
 
     @property
     def kp(self) -> float:
@@ -193,6 +256,18 @@ def _check(data: dict, hw_raw: dict, path, prefix: str) -> None:
         length_cm = hw_raw["links"][link]
         if length_cm - tol < (0 if link == "coxa_cm" else 1e-6) and tol > 0:
             bad("tolerances.link_cm", f"{tol:g} cm makes links.{link} ({length_cm:g} cm) negative or zero")
+    lo, hi = data["tolerances"]["battery_v"]
+    if lo > hi:
+        bad("tolerances.battery_v", f"expected [low, high] with low <= high, got [{lo:g}, {hi:g}]")
+    soft = data["tolerances"]["contact_softness_pct"] / 100
+    hardest = data["contact"]["timeconst_ms"] * (1 - soft)
+    if hardest < 2 * data["timestep_ms"]:
+        bad("tolerances.contact_softness_pct" if soft else "contact.timeconst_ms",
+            f"a contact time constant of {hardest:g} ms is below two time steps ({2 * data['timestep_ms']:g} ms): "
+            "MuJoCo's contact would be stiffer than the integrator can follow")
+    d0, dw = data["contact"]["impedance"]
+    if d0 > dw:
+        bad("contact.impedance", f"expected [d0, d_width] with d0 <= d_width, got [{d0:g}, {dw:g}]")
     if data["tolerances"]["friction"] >= data["foot"]["friction"] and data["tolerances"]["friction"] > 0:
         bad("tolerances.friction", f"{data['tolerances']['friction']:g} makes the foot's friction "
                                    f"({data['foot']['friction']:g}) negative or zero")
@@ -204,7 +279,8 @@ def physics_from_dict(data: dict, hw_raw: dict, path, prefix: str = "physics") -
         raise SpecError(path, prefix, "missing (the physics robot needs masses, servos and feet: see docs/physics.md)")
     data = validate_table(data, PHYSICS_SCHEMA, path, prefix)
     _check(data, hw_raw, path, prefix)
-    b, ln, sv, ft, sw, tl = (data[k] for k in ("body", "links", "servo", "foot", "switches", "tolerances"))
+    b, ln, sv, ft, sw, tl, ct = (data[k] for k in ("body", "links", "servo", "foot", "switches", "tolerances",
+                                                    "contact"))
     return Physics(timestep_s=data["timestep_ms"] / 1000, settle_s=data["settle_ms"] / 1000,
                    rest_rad_s=math.radians(data["rest_deg_s"]),
                    tilt_limit_rad=math.radians(data["tilt_limit_deg"]), fall_rule=FallRule(data["fall_rule"]),
@@ -217,11 +293,20 @@ def physics_from_dict(data: dict, hw_raw: dict, path, prefix: str = "physics") -
                    switches_m=tuple((x / 100, y / 100) for x, y in sw["position_cm"]),
                    switch_radius_m=sw["radius_cm"] / 100,
                    switch_reach_m=sw["reach_cm"] / 100, switch_force_n=sw["operating_force_n"],
-                   servo_source=sv["source"], com_sd_m=data["indefiniteness"]["com_sd_cm"] / 100,
+                   servo_source=sv["source"], stall_torque_6v_nm=sv["stall_torque_6v_nm"],
+                   no_load_speed_6v_rad_s=math.radians(sv["no_load_speed_6v_deg_s"]),
+                   contact_timeconst_s=ct["timeconst_ms"] / 1000, contact_dampratio=ct["dampratio"],
+                   contact_impedance=tuple(ct["impedance"]), contact_width_m=ct["width_mm"] / 1000,
+                   com_sd_m=data["indefiniteness"]["com_sd_cm"] / 100,
                    tolerances=Tolerances(link_m=tl["link_cm"] / 100, mass_fraction=tl["mass_pct"] / 100,
                                          friction=tl["friction"], servo_offset_rad=math.radians(tl["servo_offset_deg"]),
                                          backlash_rad=math.radians(tl["backlash_deg"]),
-                                         floor_slope_rad=math.radians(tl["floor_slope_deg"])),
+                                         floor_slope_rad=math.radians(tl["floor_slope_deg"]),
+                                         com_offset_m=tl["com_offset_cm"] / 100, battery_v=tuple(tl["battery_v"]),
+                                         gain_fraction=tl["gain_pct"] / 100,
+                                         deadband_rad=math.radians(tl["deadband_deg"]), latency_s=tl["latency_ms"] / 1000,
+                                         contact_softness=tl["contact_softness_pct"] / 100,
+                                         switch_force_fraction=tl["switch_force_pct"] / 100),
                    source=str(path))
 
 

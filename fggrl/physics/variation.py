@@ -11,7 +11,16 @@ quite level. A ``Variation`` holds one such robot's departures from the spec, ea
 - each servo's zero off by up to +- ``servo_offset_deg`` (a commanded angle q puts the joint at q + offset);
 - each servo's backlash, a width up to ``backlash_deg``: at each stand and each iteration the gear rests
   anywhere within it (a uniform draw within +- half the width, from the run's stream);
-- the floor sloped by up to ``floor_slope_deg`` in a random direction (gravity turned, the floor kept at z = 0).
+- the floor sloped by up to ``floor_slope_deg`` in a random direction (gravity turned, the floor kept at z = 0);
+- the body's centre of mass off by up to +- ``com_offset_cm`` in x and y;
+- the servos' battery anywhere in ``battery_v`` (stall torque and no-load speed linear between the
+  datasheet's 4.8 V and 6 V figures), and each servo's gain off by up to +- ``gain_pct``;
+- each servo's deadband, a width up to ``deadband_deg``: like the backlash, where the servo stops within it
+  is redrawn at each stand and iteration;
+- a command latency up to ``latency_ms`` before every move starts;
+- the contacts softer or harder by up to +- ``contact_softness_pct`` (MuJoCo's solref time constant and
+  solimp width scaled together);
+- each switch's operating force off by up to +- ``switch_force_pct``.
 
 The controller does not know any of this: the feet are still placed by the spec's inverse kinematics.
 ``NOMINAL`` is the robot as specified. Robot k of a run seeded s is drawn from its own stream
@@ -44,6 +53,13 @@ class Variation:
     backlash_rad: tuple[tuple[float, float, float], ...] = ((0.0,) * 3,) * 6  # widths
     floor_slope_rad: float = 0.0
     floor_direction_rad: float = 0.0  # the downhill direction, from +x counter-clockwise
+    com_offset_m: tuple[float, float] = (0.0, 0.0)  # the body's centre of mass, x and y
+    battery_v: float | None = None  # None: the spec's servo figures (4.8 V)
+    gain_scale: tuple[tuple[float, float, float], ...] = ((1.0,) * 3,) * 6  # per leg: coxa, femur, tibia
+    deadband_rad: tuple[tuple[float, float, float], ...] = ((0.0,) * 3,) * 6  # widths
+    latency_s: float = 0.0
+    contact_scale: float = 1.0  # the contacts' time constant and width, scaled
+    switch_force_scale: tuple[float, ...] = ()  # per switch (empty: the spec's force)
 
     @property
     def nominal(self) -> bool:
@@ -68,7 +84,12 @@ class Variation:
                 "servo_offset_deg": [[math.degrees(a) for a in x] for x in self.servo_offset_rad],
                 "backlash_deg": [[math.degrees(a) for a in x] for x in self.backlash_rad],
                 "floor_slope_deg": math.degrees(self.floor_slope_rad),
-                "floor_direction_deg": math.degrees(self.floor_direction_rad)}
+                "floor_direction_deg": math.degrees(self.floor_direction_rad),
+                "com_offset_cm": [x * 100 for x in self.com_offset_m], "battery_v": self.battery_v,
+                "gain_scale": [list(x) for x in self.gain_scale],
+                "deadband_deg": [[math.degrees(a) for a in x] for x in self.deadband_rad],
+                "latency_ms": self.latency_s * 1000, "contact_scale": self.contact_scale,
+                "switch_force_scale": list(self.switch_force_scale)}
 
 
 NOMINAL = Variation()
@@ -81,8 +102,9 @@ def robot_stream(seed, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(ROBOT_STREAM, index))
 
 
-def draw(tolerances: Tolerances, seed, index: int = 0) -> Variation:
-    """Robot ``index`` of a run seeded ``seed``: each figure uniform within +- its tolerance."""
+def draw(tolerances: Tolerances, seed, index: int = 0, switches: int = 4) -> Variation:
+    """Robot ``index`` of a run seeded ``seed``: each figure uniform within +- its tolerance (the figures added
+    later are drawn after the earlier ones, so a robot's links, masses, ... stay what they were)."""
     rng = np.random.default_rng(robot_stream(seed, index))
 
     def within(bound: float, shape) -> np.ndarray:
@@ -99,8 +121,17 @@ def draw(tolerances: Tolerances, seed, index: int = 0) -> Variation:
     backlash = rng.uniform(0.0, t.backlash_rad, (6, 3)) if t.backlash_rad > 0 else np.zeros((6, 3))
     slope = float(rng.uniform(0.0, t.floor_slope_rad)) if t.floor_slope_rad > 0 else 0.0
     direction = float(rng.uniform(-math.pi, math.pi))
+    com = within(t.com_offset_m, 2)
+    lo, hi = t.battery_v
+    battery = float(rng.uniform(lo, hi)) if hi > lo else lo
+    gain = 1.0 + within(t.gain_fraction, (6, 3))
+    deadband = rng.uniform(0.0, t.deadband_rad, (6, 3)) if t.deadband_rad > 0 else np.zeros((6, 3))
+    latency = float(rng.uniform(0.0, t.latency_s)) if t.latency_s > 0 else 0.0
+    contact = 1.0 + float(within(t.contact_softness, 1)[0])
+    force = 1.0 + within(t.switch_force_fraction, switches)
     return Variation(index, rows(link), tuple(float(m) for m in mass), friction, rows(offset), rows(backlash),
-                     slope, direction)
+                     slope, direction, (float(com[0]), float(com[1])), None if battery == 4.8 and hi == 4.8 else battery,
+                     rows(gain), rows(deadband), latency, contact, tuple(float(f) for f in force))
 
 
 __all__ = ["Variation", "NOMINAL", "draw", "robot_stream", "ROBOT_STREAM"]
