@@ -36,6 +36,21 @@ def _hardware(tmp_path, old: str, new: str):
     ("operating_force_n = 0.5", "operating_force_n = 0.0", "physics.switches.operating_force_n"),
     ("position_cm = [[-3.5, -15.0], [3.5, -15.0], [-3.5, 15.0], [3.5, 15.0]]", "position_cm = [[-3.5, -15.0]]",
      "physics.switches.position_cm"),
+    ("reach_cm = 5.3", "reach_cm = 6.5", "physics.switches.reach_cm"),  # the rollers in the floor
+    ("reach_cm = 5.3", "reach_cm = 0.2", "physics.switches.reach_cm"),  # shorter than the roller
+    ('fall_rule = "switch"', 'fall_rule = "tilt"', "physics.fall_rule"),
+    ("battery_v = [4.8, 6.0]", "battery_v = [6.0, 4.8]", "physics.tolerances.battery_v"),
+    ("battery_v = [4.8, 6.0]", "battery_v = [4.8, 7.2]", "physics.tolerances.battery_v[1]"),
+    ("gain_pct = 20.0", "gain_pct = 95.0", "physics.tolerances.gain_pct"),
+    ("deadband_deg = 0.7", "deadband_deg = -0.7", "physics.tolerances.deadband_deg"),
+    ("latency_ms = 20.0", "latency_ms = 5000.0", "physics.tolerances.latency_ms"),
+    ("contact_softness_pct = 50.0", "contact_softness_pct = 85.0", "physics.tolerances.contact_softness_pct"),
+    ("switch_force_pct = 50.0", "switch_force_pct = 100.0", "physics.tolerances.switch_force_pct"),
+    ("com_offset_cm = 0.5", "com_offset_cm = 9.0", "physics.tolerances.com_offset_cm"),
+    ("floor_slope_deg = 2.0", "floor_slope_deg = 12.0", "physics.tolerances.floor_slope_deg"),
+    ("timeconst_ms = 20.0", "timeconst_ms = 3.0", "physics.tolerances.contact_softness_pct"),
+    ("impedance = [0.9, 0.95]", "impedance = [0.9, 1.5]", "physics.contact.impedance[1]"),
+    ("stall_torque_6v_nm = 0.941", "stall_torque_6v_nm = 0.0", "physics.servo.stall_torque_6v_nm"),
 ])
 def test_a_spec_physics_cannot_use_is_one_line_naming_file_and_key(tmp_path, capsys, old, new, key):
     path = _hardware(tmp_path, old, new)
@@ -70,9 +85,9 @@ def test_a_physics_episode_is_logged_passes_check_and_replays_on_the_model(tmp_p
     assert times == sorted(times)
     by_iteration: dict = {}
     for _, m in stamped:
-        by_iteration.setdefault((m["step"], m["attempt"]), []).append(m["time_s"])
-    whole = [b[-1] - b[0] for b in by_iteration.values() if len(b) == 3]
-    assert whole and min(whole) > 0.5  # lift and retraction with the settle take simulated time
+        by_iteration.setdefault((m["step"], m["attempt"]), []).append(m)
+    whole = [b[-1]["time_s"] - b[0]["time_s"] for b in by_iteration.values() if len(b) == 3 and not b[-1]["fell"]]
+    assert whole and min(whole) > 0.5  # lift and retraction with the settle take simulated time (a fall ends it)
     every = [ns for _, ns, _ in log.messages]
     assert every == sorted(every)
     poses = list(log.of(T.PHYSICS))
@@ -95,7 +110,8 @@ def test_a_diverging_run_stops_in_one_line_with_its_log_kept(tmp_path, capsys):
     wild.write_text(wild.read_text().replace("armature_kgm2 = 0.0005", "armature_kgm2 = 0.0")
                     .replace("saturation_deg = 3.0", "saturation_deg = 0.05")
                     .replace("no_load_speed_deg_s = 250.0", "no_load_speed_deg_s = 60000.0").replace("timestep_ms = 2.0",
-                                                                                     "timestep_ms = 20.0"))
+                                                                                     "timestep_ms = 20.0")
+                    .replace("timeconst_ms = 20.0", "timeconst_ms = 100.0"))  # a contact the 20 ms step can follow
     out = tmp_path / "wild.mcap"
     code = main(["run", "--backend", "mujoco", "--hardware", str(wild), "--steps", "5", "--no-plot", "--out", str(out)])
     err = capsys.readouterr().err.strip()
@@ -136,6 +152,34 @@ def test_compare_on_randomised_robots_gives_rates_in_their_intervals_whatever_th
         assert set(out["fell_by"]) == {"switch", "tilt", "lifted_foot"}
         assert sum(out["fell_by"].values()) == sum(r["fell"] for r in rows)
     assert one["transitions"]["samples"] == 4
+
+
+def test_compare_json_names_its_tolerances_the_switches_alone_and_a_fitted_border_sane_at_small_sizes(capsys):
+    """``--robots 3`` on a small sample: every drawn parameter with its range; the switch-only rule with its own
+    counts and crossing; the crossing a logistic fit whose cluster-bootstrap band holds it and stays within a few
+    cm of the border (the pointwise bands once gave 0.68 to 13.09 cm at this size)."""
+    from fggrl.physics.spec import load_physics
+
+    _, phys = load_physics()
+    assert main(["physics", "compare", "--samples", "120", "--transitions", "30", "--robots", "3", "--jobs", "2",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    tol = out["tolerances"]
+    assert set(tol) >= {"link_cm", "mass_pct", "friction", "servo_offset_deg", "backlash_deg", "floor_slope_deg",
+                        "com_offset_cm", "battery_v", "gain_pct", "deadband_deg", "latency_ms",
+                        "contact_softness_pct", "switch_force_pct", "indefiniteness_com_sd_cm"}
+    assert tol["battery_v"] == list(phys.tolerances.battery_v) and all(lo <= hi for lo, hi in
+                                                                          (v for v in tol.values() if isinstance(v, list)))
+    for part in (out, out["transitions"]):
+        only = part["switch_only"]
+        assert only["fell"] == part["fell_by"]["switch"] == sum(r["fell"] for r in only["by_margin"])
+        assert [r["trials"] for r in only["by_margin"]] == [r["trials"] for r in part["by_margin"]]
+        for cross in (part["fall_rate_50"], only["fall_rate_50"]):
+            assert cross["method"] == "logistic" and cross["replicates"] > 0
+            lo, hi = cross["band_cm"]
+            assert -3 <= lo <= cross["margin_cm"] <= hi <= 5, cross
+    assert main(["physics", "compare", "--samples", "20", "--transitions", "0", "--jobs", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["tolerances"] is None  # the nominal robot draws nothing
 
 
 def test_robot_study_json_counts_every_episode_in_one_category(capsys):

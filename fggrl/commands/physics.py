@@ -63,13 +63,15 @@ def _table(title: str, comparison) -> list[str]:
     lines.append(f"model stable (>= {comparison.min_margin_cm:g} cm) but fell in physics: {a:,}; "
                  f"model unstable but stood in physics: {b:,}")
     by = comparison.fell_by
-    lines.append(f"falls decided by: switch {by['switch']:,}, tilt {by['tilt']:,}, lifted foot {by['lifted_foot']:,} "
+    lines.append(f"falls decided by: switch {by['switch']:,}, lifted foot {by['lifted_foot']:,}, tilt {by['tilt']:,} "
                  f"({comparison.on_lifted_foot:,} falls rested on a lifted foot)")
-    cross = comparison.crossing(0.5)
-    if cross["margin_cm"] is not None:
-        lo, hi = cross["band_cm"]
-        band = f"{lo:g} to {hi:g} cm" if lo is not None and hi is not None else "open-ended"
-        lines.append(f"the fall rate crosses 50 % at {cross['margin_cm']:g} cm (95 % band: {band})")
+    for what, c in (("the fall rate", comparison), ("by the switches alone, the fall rate", comparison.switch_only)):
+        cross = None if c is None else c.crossing(0.5)
+        if cross and cross["margin_cm"] is not None:
+            lo, hi = cross["band_cm"]
+            band = f"{lo:g} to {hi:g} cm" if lo is not None and hi is not None else "none"
+            lines.append(f"{what} crosses 50 % at {cross['margin_cm']:g} cm ({cross['method']} fit; 95 % cluster "
+                         f"bootstrap band: {band})")
     stands, top = comparison.physics_falls_below, comparison.highest_fall_margin
     if stands is not None:
         lines.append(f"physics stands every state from {stands:g} cm up"
@@ -114,7 +116,9 @@ def run_compare(args) -> int:
         curves = {"standing still": states} | ({f"transitions at v = {args.speed}": moves} if moves else {})
         png = fall_rate_plot(curves, args.plot, f"fggrl physics compare, {what}, seed {args.seed}")
     if args.json:
-        out = {**states.as_dict(), "seconds": round(t1 - t0, 3), "jobs": jobs, "deficient": args.deficient}
+        out = {**states.as_dict(), "seconds": round(t1 - t0, 3), "jobs": jobs, "deficient": args.deficient,
+               "tolerances": phys.tolerances.ranges() | {"indefiniteness_com_sd_cm": phys.com_sd_m * 100}
+               if args.robots else None}
         if moves is not None:
             out["transitions"] = {"speed": args.speed, **moves.as_dict(), "seconds": round(t2 - t1, 3)}
         print(json.dumps(out))

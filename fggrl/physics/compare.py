@@ -5,15 +5,17 @@ as 0, the return position it is held in): 7,776 of them for one deficient leg.
 
 For each state the physics robot is put at rest in it (supporting feet on their positions, the other
 legs lifted, deficient legs held up), left alone for the settle time, and judged (fggrl.physics.robot).
-For transitions P -> Q at a speed, the robot stands in P and plays the iteration's phases. The spec's
-per-iteration indefiniteness is left out. By default this is the nominal robot; with ``robots = N``
-each sample is stood on N robots drawn within the spec's tolerances (fggrl.physics.variation), so a
-row counts N trials per state. Rows are grouped by the model's margin value (section 2; None when one
+For transitions P -> Q at a speed, the robot stands in P and plays the iteration's phases. By default
+this is the nominal robot, with no indefiniteness; with ``robots = N`` each sample is stood on N robots
+drawn within the spec's tolerances (fggrl.physics.variation), each with its centre of mass as drawn and
+the spec's per-iteration indefiniteness, so a row counts N trials per state. Rows are grouped by the model's margin value (section 2; None when one
 side has no support), each with its fall rate and a 95 % Wilson interval (never outside [0, 1]; the
 trials of one state on several robots are not independent, so the interval is narrower than a
 cluster-aware one would be), so one reads at which margin physics starts to fall, where the fall rate
-crosses 50 % (``crossing``), and where physics and the model's 2 cm minimum disagree. Each fall counts
-the criterion that decided it (switch, tilt, lifted_foot: fggrl.physics.robot).
+crosses 50 % (``crossing``: a logistic fit with a cluster bootstrap, fggrl.physics.border), and where
+physics and the model's 2 cm minimum disagree. Every sensor judges (the rule ``sensors``); each fall
+counts the criterion that decided it (switch, lifted_foot, tilt: fggrl.physics.robot), and
+``switch_only`` gives the same trials judged by the switches alone, the paper's robot's sense.
 
 The work is split into chunks of (robot, states) over processes; each process builds each robot's
 model once and reuses it (a stand is an mj_resetData plus setting qpos directly). Each chunk draws its
@@ -36,8 +38,9 @@ from fggrl.hardware.spec import Hardware
 from fggrl.model.geometry import Robot, is_stable, margin_table
 from fggrl.model.state import DIGITS, N_STATES, RETURN, decode, encode, fmt
 from fggrl.model.stepping import successors
+from fggrl.physics.border import fitted_border
 from fggrl.physics.robot import FallCriterion, PhysicsRobot, Pose
-from fggrl.physics.spec import Physics
+from fggrl.physics.spec import FallRule, Physics
 from fggrl.physics.variation import NOMINAL, draw, robot_stream
 
 CHUNK = 512
@@ -73,15 +76,23 @@ class Comparison:
     randomised: bool = False
     fell_by: dict[str, int] = field(default_factory=dict)  # criterion -> falls it decided
     on_lifted_foot: int = 0  # falls where a foot that should be lifted was down, whatever decided them
+    sample_margins: np.ndarray | None = field(default=None, repr=False)  # the margin of each sample (NaN: none)
+    fell_matrix: np.ndarray | None = field(default=None, repr=False)  # [robot, sample]: it fell
+    seed: int = 1
+    switch_only: Comparison | None = None  # the same trials judged by the switches alone (the paper's sense)
+    _crossings: dict = field(default_factory=dict, repr=False)
 
     def crossing(self, level: float = 0.5) -> dict:
-        """Where the fall rate, falling with the margin, crosses ``level``: the margin (linear between the
-        two rows around it) and the margins where the 95 % interval's bounds cross it (the band)."""
-        rows = sorted((r for r in self.rows if r.margin is not None), key=lambda r: r.margin)
-        ms = [r.margin for r in rows]
-        return {"level": level, "margin_cm": crossing(ms, [r.rate for r in rows], level),
-                "band_cm": [crossing(ms, [r.ci95[0] for r in rows], level),
-                            crossing(ms, [r.ci95[1] for r in rows], level)]}
+        """Where the fall rate, falling with the margin, crosses ``level``: the logistic fit's margin and its
+        cluster-bootstrap band (fggrl.physics.border), and, for reference, the margin linear between the two
+        rows around it (``interpolated_cm``)."""
+        if level not in self._crossings:
+            rows = sorted((r for r in self.rows if r.margin is not None), key=lambda r: r.margin)
+            ms = [r.margin for r in rows]
+            fitted = (fitted_border(self.sample_margins, self.fell_matrix, level, self.seed)
+                      if self.fell_matrix is not None else {"level": level, "margin_cm": None, "band_cm": [None, None]})
+            self._crossings[level] = {**fitted, "interpolated_cm": crossing(ms, [r.rate for r in rows], level)}
+        return self._crossings[level]
 
     @property
     def physics_falls_below(self) -> float | None:
@@ -107,15 +118,26 @@ class Comparison:
 
     def as_dict(self) -> dict:
         a, b = self.disagreements()
-        return {"samples": self.samples, "robots": self.robots, "randomised": self.randomised,
-                "by_margin": [{"margin": r.margin, "states": r.states, "trials": r.trials, "fell": r.fell,
-                               "rate": round(r.rate, 6), "ci95": [round(x, 6) for x in r.ci95]} for r in self.rows],
-                "fell_by": self.fell_by, "falls_on_a_lifted_foot": self.on_lifted_foot,
-                "fall_rate_50": self.crossing(0.5),
-                "physics_stands_from_cm": self.physics_falls_below,
-                "highest_margin_that_fell_cm": self.highest_fall_margin,
-                "model_stable_physics_fell": a, "model_unstable_physics_stood": b,
-                "examples": self.examples}
+        out = {"samples": self.samples, "robots": self.robots, "randomised": self.randomised,
+               "by_margin": [{"margin": r.margin, "states": r.states, "trials": r.trials, "fell": r.fell,
+                              "rate": round(r.rate, 6), "ci95": [round(x, 6) for x in r.ci95]} for r in self.rows],
+               "fell_by": self.fell_by, "falls_on_a_lifted_foot": self.on_lifted_foot,
+               "fall_rate_50": self.crossing(0.5),
+               "physics_stands_from_cm": self.physics_falls_below,
+               "highest_margin_that_fell_cm": self.highest_fall_margin,
+               "model_stable_physics_fell": a, "model_unstable_physics_stood": b,
+               "examples": self.examples}
+        if self.switch_only is not None:
+            s = self.switch_only
+            sa, sb = s.disagreements()
+            out["switch_only"] = {
+                "rule": "a fall is a body switch closed, at any moment (section 7); tilt and lifted feet ignored",
+                "by_margin": [{"margin": r.margin, "trials": r.trials, "fell": r.fell, "rate": round(r.rate, 6),
+                               "ci95": [round(x, 6) for x in r.ci95]} for r in s.rows],
+                "fell": sum(r.fell for r in s.rows), "fall_rate_50": s.crossing(0.5),
+                "physics_stands_from_cm": s.physics_falls_below, "highest_margin_that_fell_cm": s.highest_fall_margin,
+                "model_stable_physics_fell": sa, "model_unstable_physics_stood": sb}
+        return out
 
 
 def crossing(margins: list[float], values: list[float], level: float) -> float | None:
@@ -135,8 +157,10 @@ _WORKER: dict = {}
 
 
 def _init(robot: Robot, hw: Hardware, phys: Physics, seed: int, randomised: bool) -> None:
-    _WORKER.update(robot=robot, hw=hw, phys=dataclasses.replace(phys, com_sd_m=0.0), seed=seed,
-                   randomised=randomised, robots={})
+    # every sensor judges (switch_only is read off the same trials); the nominal robot is the spec's, with no
+    # indefiniteness; a randomised one keeps its centre-of-mass offset and the spec's per-iteration draw
+    phys = dataclasses.replace(phys, fall_rule=FallRule.SENSORS, com_sd_m=phys.com_sd_m if randomised else 0.0)
+    _WORKER.update(robot=robot, hw=hw, phys=phys, seed=seed, randomised=randomised, robots={})
 
 
 def _robot(index: int, chunk: int) -> PhysicsRobot:
@@ -162,6 +186,7 @@ def _stand_chunk(args) -> list[tuple[str | None, bool]]:
     out = []
     for c in codes:
         legs = decode(int(c))
+        pr.perturb()  # the spec's indefiniteness (none on the nominal robot)
         out.append(_verdict(pr.stands(legs, deficient), pr, legs))
     return out
 
@@ -225,32 +250,41 @@ def _order(item):
     return -math.inf if k is None else k
 
 
-def _group(codes, verdicts: list[list], margins, robot: Robot, randomised: bool, what=fmt) -> Comparison:
-    """``verdicts[k][i]``: robot k on ``codes[i]``."""
+def _group(codes, verdicts: list[list], margins, robot: Robot, randomised: bool, what=fmt, seed: int = 1,
+           switch_only: bool = False) -> Comparison:
+    """``verdicts[k][i]``: robot k on ``codes[i]``; with ``switch_only`` a trial fell only if a switch decided it."""
     rows: dict = {}
     examples: dict[str, list[str]] = {"model_stable_physics_fell": [], "model_unstable_physics_stood": []}
     fell_by: Counter = Counter()
     lifted = 0
+    matrix = np.zeros((len(verdicts), len(codes)), dtype=bool)
     for i, c in enumerate(codes):
         k = _key(margins[c])
         row = rows.setdefault(k, Row(k))
         row.states += 1
         stable = is_stable(margins[c], robot)
-        for per_robot in verdicts:
+        for r, per_robot in enumerate(verdicts):
             by, foot = per_robot[i]
-            row.trials += 1
-            row.fell += by is not None
-            fell_by[by] += by is not None
-            lifted += by is not None and foot
+            if switch_only and by != str(FallCriterion.SWITCH):
+                by = None
             f = by is not None
+            matrix[r, i] = f
+            row.trials += 1
+            row.fell += f
+            fell_by[by] += f
+            lifted += f and foot
             kind = "model_stable_physics_fell" if stable and f else \
                 "model_unstable_physics_stood" if not stable and not f else None
             label = f"{what(c)} ({'no support on one side' if k is None else f'{k:g} cm'})"
             if kind and len(examples[kind]) < 5 and label not in examples[kind]:
                 examples[kind].append(label)
     ordered = [rows[k] for k in sorted(rows, key=lambda k: -math.inf if k is None else k)]
-    return Comparison(len(codes), ordered, robot.min_margin_cm, examples, len(verdicts), randomised,
-                      {str(c): fell_by.get(str(c), 0) for c in FallCriterion}, lifted)
+    out = Comparison(len(codes), ordered, robot.min_margin_cm, examples, len(verdicts), randomised,
+                     {str(c): fell_by.get(str(c), 0) for c in FallCriterion}, lifted,
+                     np.array([margins[c] for c in codes], dtype=float), matrix, seed)
+    if not switch_only:
+        out.switch_only = _group(codes, verdicts, margins, robot, randomised, what, seed, switch_only=True)
+    return out
 
 
 def _robots(robots: int | None) -> tuple[int, bool]:
@@ -268,7 +302,7 @@ def compare_states(robot: Robot, hw: Hardware, phys: Physics, *, samples: int | 
     codes = stratified_sample(margins, samples, seed, distinct_states(deficient))
     verdicts = _map(_stand_chunk, list(codes), CHUNK, (tuple(deficient),), n, (robot, hw, phys, seed, randomised),
                     jobs)
-    return _group(codes, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient))
+    return _group(codes, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient), seed)
 
 
 def compare_transitions(robot: Robot, hw: Hardware, phys: Physics, *, v: int, samples: int, seed: int = 1,
@@ -289,7 +323,7 @@ def compare_transitions(robot: Robot, hw: Hardware, phys: Physics, *, v: int, sa
     verdicts = _map(_transition_chunk, pairs, CHUNK // 16, (v, tuple(deficient)), n,
                     (robot, hw, phys, seed, randomised), jobs)
     qs = [q for _, q in pairs]
-    return _group(qs, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient))
+    return _group(qs, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient), seed)
 
 
 __all__ = ["Comparison", "Row", "compare_states", "compare_transitions", "stratified_sample", "crossing"]

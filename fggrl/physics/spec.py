@@ -110,7 +110,8 @@ PHYSICS_SCHEMA = {
 _STRICTLY_POSITIVE = ("timestep_ms", "settle_ms", "rest_deg_s", "tilt_limit_deg", "body.mass_kg", "links.coxa_kg",
                       "links.femur_kg", "links.tibia_kg", "servo.stall_torque_nm", "servo.no_load_speed_deg_s", "servo.saturation_deg",
                       "foot.radius_cm", "switches.radius_cm", "switches.reach_cm",
-                      "switches.operating_force_n")
+                      "switches.operating_force_n", "servo.stall_torque_6v_nm", "servo.no_load_speed_6v_deg_s",
+                      "contact.timeconst_ms", "contact.dampratio", "contact.width_mm")
 
 
 @dataclass(frozen=True)
