@@ -29,6 +29,11 @@ def add_parsers(sub) -> None:
     p.set_defaults(func=run)
 
 
+RULES = {"switch": "a body switch closed (the paper's robot's sense, section 7)",
+         "sensors": "a body switch closed, or after the settle a body on a lifted foot or tilted past the limit",
+         "model": "a margin below the minimum (the model's geometry, section 2)"}
+
+
 def _interval(k: int, n: int) -> str:
     from fggrl.batch.stats import wilson
 
@@ -67,6 +72,7 @@ def run(args) -> int:
         if live is not None:
             live.close()
     cats, n, paper = study.categories, len(study.episodes), study.spec.paper
+    rule = study.fall_rule
     n_paper = sum(paper.values())
     success = cats["perfect"] + cats["acceptable"]
     if args.json:
@@ -75,6 +81,7 @@ def run(args) -> int:
             "categories": cats, "successful": success, "paper": paper,
             "robots": n if study.backend == "mujoco" and study.spec.randomised_robots else 1,
             "randomised": study.backend == "mujoco" and study.spec.randomised_robots, "fell_by": study.fell_by,
+            "fall_rule": rule,
             "per_episode": [{"episode": e.index, "deficient_leg": e.deficient_leg, "category": e.category,
                              "learned_at": e.learned_at, "falls": e.falls, "resets": e.resets, "fell_by": e.fell_by}
                             for e in study.episodes],
@@ -83,7 +90,7 @@ def run(args) -> int:
     robots = (", each on its own robot drawn within the spec's tolerances"
               if study.backend == "mujoco" and study.spec.randomised_robots else "")
     lines = [f"{n} episodes of {study.spec.experiment.stem} on the {study.backend} robot{robots}, seed {study.seed}: "
-             f"{study.seconds:.1f} s on {jobs} processes",
+             f"{study.seconds:.1f} s on {jobs} processes; a fall is {RULES[rule]}",
              f"{'category':<12}  {'this run (95 % Wilson)':<32}  paper (section 7)"]
     for c in CATEGORIES:
         lines.append(f"{c.replace('_', ' '):<12}  {_interval(cats[c], n):<32}  {_interval(paper[c], n_paper)}")

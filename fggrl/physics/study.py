@@ -170,11 +170,21 @@ class Study:
     seconds: float = 0.0
     jobs: int = 1
     border: list[dict] = field(default_factory=list)
+    hardware: str | None = None  # the hardware spec's path (None: the shipped one)
 
     @property
     def categories(self) -> dict[str, int]:
         c = Counter(e.category for e in self.episodes)
         return {k: c.get(k, 0) for k in CATEGORIES}
+
+    @property
+    def fall_rule(self) -> str:
+        """What says the study's robot fell: the hardware spec's ``physics.fall_rule``, or the model's geometry."""
+        if self.backend != "mujoco":
+            return "model"
+        from fggrl.physics.spec import load_physics
+
+        return str(load_physics(self.hardware)[1].fall_rule)
 
     @property
     def fell_by(self) -> dict[str, int]:
@@ -294,7 +304,7 @@ def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: i
         with worker_pool(jobs, _init, init) as pool:
             eps = list(pool.map(_episode, tasks))
     r = _WORKER["setups"][spec.deficient_legs[0]].robot
-    study = Study(spec, backend, seed, eps, time.perf_counter() - t0, jobs)
+    study = Study(spec, backend, seed, eps, time.perf_counter() - t0, jobs, hardware=hardware)
     study.border = border_states(eps, lambda leg, s: state_margin(r, s, (leg,)))
     return study
 
