@@ -1,9 +1,13 @@
 """``fggrl physics compare``: the model's stability margins against MuJoCo physics, state by state;
+``fggrl physics gaits``: fixed gaits walked in physics (speed, cost of transport, fall rate);
 ``fggrl physics mjcf``: the MJCF of the robot a run uses."""
 
 from __future__ import annotations
 
 from fggrl import arguments as A
+
+MAX_GAIT_ROBOTS = 1_000  # robots per gait of `physics gaits`
+MAX_GAIT_STEPS = 100_000  # iterations per gait and robot
 
 
 def add_parsers(sub) -> None:
@@ -29,6 +33,28 @@ def add_parsers(sub) -> None:
     c.add_argument("--plot", metavar="PNG", help="also write the fall-rate curve by margin, with its 95 %% band")
     c.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
     c.set_defaults(func=run_compare)
+    g = psub.add_parser("gaits", help="walk the classic, optimum and paper's gaits in physics: speed, cost of "
+                                      "transport, fall rate")
+    g.add_argument("--gaits", type=A.names, metavar="LIST",
+                   help="comma-separated gaits (default: every one this failure has: tripod, ripple, wave, "
+                        "optimum-v1..v4, fig4, fig7)")
+    g.add_argument("--robots", type=A.bounded(1, MAX_GAIT_ROBOTS), default=5, metavar="N",
+                   help=f"robots drawn within the spec's [physics.tolerances] per gait (default 5; at most "
+                        f"{MAX_GAIT_ROBOTS:,})")
+    fail = g.add_mutually_exclusive_group()
+    fail.add_argument("--deficient", type=A.leg, metavar="LEG", help="a leg held lifted: it never supports (section 5)")
+    fail.add_argument("--locked", type=A.leg, metavar="LEG", help="a leg locked at --locked-at, planted and dragged")
+    g.add_argument("--locked-at", type=A.bounded(1, 5, "position"), default=3, metavar="S",
+                   help="the support position a --locked leg is held at (default 3)")
+    g.add_argument("--steps", type=A.bounded(1, MAX_GAIT_STEPS, "steps"), default=30,
+                   help=f"iterations per gait and robot (default 30; at most {MAX_GAIT_STEPS:,})")
+    g.add_argument("--seed", type=A.seed, default=1, help="seed of the robots (default 1)")
+    g.add_argument("--jobs", "-j", type=A.jobs, default=None, help="processes (default and most: every CPU)")
+    g.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
+    g.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
+    g.add_argument("--plot", metavar="PNG", help="also write speed, cost of transport and fall rate by gait")
+    g.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
+    g.set_defaults(func=run_gaits)
     m = psub.add_parser("mjcf", help="print the MJCF of the physics robot a run uses (open it in MuJoCo's viewer)")
     m.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
     m.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
@@ -130,6 +156,63 @@ def run_compare(args) -> int:
     if moves is not None:
         lines += [""] + _table(f"{moves.samples:,} transitions P -> Q at v = {args.speed} from model-stable P, "
                                f"by the margin of Q ({t2 - t1:.1f} s):", moves)
+    if png is not None:
+        lines.append(f"figure: {png}")
+    print("\n".join(lines))
+    return 0
+
+
+def run_gaits(args) -> int:
+    import json
+    import time
+
+    from fggrl.commands.montecarlo import job_count
+    from fggrl.errors import require
+
+    require("mujoco", "physics", "physics gaits")
+    from fggrl.model.tables import build_tables
+    from fggrl.physics.gaits import catalogue, select, walk_gaits
+    from fggrl.physics.spec import load_physics
+    from fggrl.specs.robot import load_robot
+
+    if args.plot:
+        from fggrl.specs.paths import output_file
+
+        output_file(args.plot, "--plot")
+    robot = load_robot(args.robot)
+    hw, phys = load_physics(args.hardware)
+    gaits = select(catalogue(build_tables(robot), args.deficient or 0, args.locked or 0, args.locked_at), args.gaits)
+    jobs = job_count(args.jobs, "local")
+    t0 = time.perf_counter()
+    rows = [r.as_dict(phys.body_size_m[1]) for r in walk_gaits(robot, hw, phys, gaits, robots=args.robots,
+                                                               steps=args.steps, seed=args.seed, jobs=jobs)]
+    seconds = time.perf_counter() - t0
+    png = None
+    if args.plot:
+        from fggrl.physics.plots import gaits_plot
+
+        png = gaits_plot(rows, args.plot, f"fggrl physics gaits, {args.robots} robots x {args.steps} iterations, "
+                                          f"seed {args.seed}")
+    if args.json:
+        print(json.dumps({"robots": args.robots, "steps": args.steps, "seed": args.seed, "jobs": jobs,
+                          "fall_rule": str(phys.fall_rule), "seconds": round(seconds, 3), "gaits": rows}))
+        return 0
+    lines = [f"{len(rows)} gaits, each {args.steps} iterations on {args.robots} robots drawn within the spec's "
+             f"tolerances ({seconds:.1f} s on {jobs} processes); a fall is the spec's rule ({phys.fall_rule}):",
+             f"{'gait':<12} {'v':>2}  {'fell':>14}  {'cm/s [95 %]':>20}  {'body lengths/s':>14}  "
+             f"{'cost of transport [95 %]':>26}"]
+
+    def iv(d, k=2):
+        if d["mean"] is None:
+            return "-"
+        return f"{d['mean']:.{k}f} [{d['ci95'][0]:.{k}f}, {d['ci95'][1]:.{k}f}]"
+
+    for r in rows:
+        f = r["fall_rate"]
+        lines.append(f"{r['gait']:<12} {r['speed']:>2}  {100 * f['rate']:5.1f} % [{100 * f['ci95'][0]:3.0f}, "
+                     f"{100 * f['ci95'][1]:3.0f}]  {iv(r['cm_per_s']):>20}  {iv(r['body_lengths_per_s'], 3):>14}  "
+                     f"{iv(r['cost_of_transport']):>26}")
+        lines.append(f"{'':<15}{' -> '.join(r['cycle'])}")
     if png is not None:
         lines.append(f"figure: {png}")
     print("\n".join(lines))

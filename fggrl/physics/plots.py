@@ -44,4 +44,36 @@ def fall_rate_plot(curves: dict, path: Path | str, title: str = "") -> Path:
     return save_png(fig, path, title, dpi=100)  # title, the command that made it, written whole or not at all
 
 
-__all__ = ["fall_rate_plot"]
+def gaits_plot(rows: list[dict], path: Path | str, title: str = "") -> Path:
+    """``physics gaits --plot``: speed, cost of transport and fall rate by gait, each with its 95 % interval."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 6.5))
+    FigureCanvasAgg(fig)
+    names = [f"{r['gait']} (v={r['speed']})" for r in rows]
+    ys = range(len(rows))
+    panels = (("cm_per_s", "speed (cm/s)", 1), ("cost_of_transport", "cost of transport (work / m g d)", 1),
+              ("fall_rate", "fell (% of iterations), 95 % Wilson", 100))
+    for k, (key, label, scale) in enumerate(panels, start=1):
+        ax = fig.add_subplot(3, 1, k)
+        for y, r in zip(ys, rows):
+            d = r[key]
+            m = d["rate"] if key == "fall_rate" else d["mean"]
+            if m is None:
+                continue
+            lo, hi = d["ci95"]
+            ax.barh(y, m * scale, color="C0" if key != "fall_rate" else "C3", alpha=0.7)
+            ax.errorbar(m * scale, y, xerr=[[max(0.0, (m - lo) * scale)], [max(0.0, (hi - m) * scale)]],
+                        color="black", capsize=2, linewidth=0.8)
+        ax.set_yticks(list(ys), names, fontsize=7)
+        ax.invert_yaxis()
+        ax.set_xlabel(label, fontsize=8)
+        ax.grid(alpha=0.3, axis="x")
+    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    from fggrl.figures import save_png
+
+    return save_png(fig, path, title, dpi=100)
+
+
+__all__ = ["fall_rate_plot", "gaits_plot"]

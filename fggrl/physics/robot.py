@@ -124,6 +124,10 @@ class PhysicsRobot:
         self._frame = max(1, round(SERVO_FRAME_S / phys.timestep_s))
         self._angles: dict[tuple[int, Foot], np.ndarray] = {}
         self.deficient: tuple[int, ...] = ()
+        self.locked: dict[int, int] = {}  # leg -> the support position its foot is locked at (planted, dragged)
+        self.energy_j: float | None = None  # with a number: the servos' work is metered into it (fggrl.physics.gaits)
+        self._dof = np.array([[m.jnt_dofadr[m.joint(joint_name(n, j)).id] for j in JOINTS] for n in range(1, 7)]).ravel()
+        self._acts = self._act.ravel()
         self.time_s = 0.0
         self.latched: set[int] = set()  # switches closed since the iteration (or the stand) began
         self._body = m.body("body").id
@@ -155,14 +159,22 @@ class PhysicsRobot:
         return self._angles[key]
 
     def _held(self, leg: int, foot: Foot) -> Foot:
+        """Where ``leg``'s foot goes when commanded ``foot``: a deficient leg is held in the return position, a
+        locked one at its support position relative to the body (as ``benchmark faults --locked`` models it:
+        planted, dragged along, still bearing weight)."""
+        if leg in self.locked:
+            return ground_target(self.robot, self.hw, leg, self.locked[leg])
         return air_target(self.robot, self.hw, leg, RETURN) if leg in self.deficient else foot
 
     # ----- life cycle
 
-    def stand(self, legs, deficient=()) -> None:
+    def stand(self, legs, deficient=(), locked: Mapping[int, int] | None = None) -> None:
         """Put the robot at rest, level, in state ``legs``: supporting feet on the floor, the others lifted
-        (the lowest supporting foot just touching it: a randomised robot's legs are not the spec's)."""
+        (the lowest supporting foot just touching it: a randomised robot's legs are not the spec's); ``locked``
+        legs (leg -> support position) stay there whatever they are commanded."""
         self.deficient = tuple(deficient)
+        if locked is not None:
+            self.locked = dict(locked)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         _LAST_WARNING[0] = ""
@@ -265,7 +277,14 @@ class PhysicsRobot:
     def _step(self, n: int) -> bool:
         """``n`` time steps; False if a body switch is closed after them (latched until the next iteration)."""
         m, d = self.model, self.data
-        mujoco.mj_step(m, d, n)
+        if self.energy_j is None:
+            mujoco.mj_step(m, d, n)
+        else:  # the servos' work, |torque x joint speed| dt, their torque net of the motor's back-EMF line
+            dt, acts, dof = m.opt.timestep, self._acts, self._dof
+            for _ in range(n):
+                mujoco.mj_step(m, d)
+                torque = d.actuator_force[acts] + d.qfrc_passive[dof]
+                self.energy_j += float(np.abs(torque * d.qvel[dof]).sum()) * dt
         self.time_s += n * m.opt.timestep
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         if bad or not np.isfinite(d.qpos).all():
@@ -302,8 +321,9 @@ class PhysicsRobot:
         return self.judge(self.supporting(legs))
 
     def supporting(self, legs) -> tuple[int, ...]:
-        """Legs that stand in ``legs``: a support position, and not deficient."""
-        return tuple(i for i, s in enumerate(legs, start=1) if s != RETURN and i not in self.deficient)
+        """Legs that stand in ``legs``: a support position, and not deficient; a locked leg always."""
+        return tuple(i for i, s in enumerate(legs, start=1)
+                     if i in self.locked or (s != RETURN and i not in self.deficient))
 
     def perturb(self) -> None:
         """Move the body's centre of mass by a seeded draw of the spec's indefiniteness (none when it is 0);
