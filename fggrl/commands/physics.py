@@ -8,6 +8,28 @@ from fggrl import arguments as A
 
 MAX_GAIT_ROBOTS = 1_000  # robots per gait of `physics gaits`
 MAX_GAIT_STEPS = 100_000  # iterations per gait and robot
+MAX_RENDER_STEPS = 500  # iterations of a rendered gait (about 12 minutes of simulated time)
+
+
+def _state(text: str):
+    """The argparse type of a state written the paper's way, 4-3-0-4-0-5 (or 430405)."""
+    import argparse
+
+    from fggrl.errors import FggrlError
+    from fggrl.model.state import parse
+
+    try:
+        return parse(text)
+    except FggrlError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _clip_file(text: str) -> str:
+    import argparse
+
+    if not text.lower().endswith((".gif", ".mp4")):
+        raise argparse.ArgumentTypeError(f"expected FILE.gif or FILE.mp4, got {text!r}")
+    return text
 
 
 def add_parsers(sub) -> None:
@@ -55,6 +77,32 @@ def add_parsers(sub) -> None:
     g.add_argument("--plot", metavar="PNG", help="also write speed, cost of transport and fall rate by gait")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
     g.set_defaults(func=run_gaits)
+    r = psub.add_parser("render", help="a clip of the physics robot (GIF or MP4), MuJoCo's offscreen renderer on "
+                                       "software GL")
+    what = r.add_mutually_exclusive_group(required=True)
+    what.add_argument("--state", type=_state, metavar="S", help="stand in state S and settle (a fall, if it falls), "
+                                                                 "then stand up at --stand-up")
+    what.add_argument("--gait", metavar="G", help="walk gait G of `physics gaits` (tripod, ripple, fig4, ...)")
+    what.add_argument("--episode", action="store_true", help="one episode of `fggrl robot-study` (seed --seed): "
+                                                             "the five-legged cycle it learns")
+    r.add_argument("--stand-up", type=_state, default=(3,) * 6, metavar="S",
+                   help="with --state: the state the stand-up puts the robot in (default 3-3-3-3-3-3)")
+    r.add_argument("--deficient", type=A.leg, metavar="LEG", help="with --gait or --state: a leg held lifted")
+    r.add_argument("--steps", type=A.bounded(1, MAX_RENDER_STEPS, "steps"), default=8,
+                   help=f"with --gait: iterations walked (default 8; at most {MAX_RENDER_STEPS:,})")
+    r.add_argument("--seconds", type=A.bounded(1, 120, "seconds"), default=10,
+                   help="the clip: the last this many seconds of simulated time (default 10, at most 120)")
+    r.add_argument("--fps", type=A.bounded(1, 50, "fps"), default=25, help="frames per simulated second (default 25)")
+    r.add_argument("--width", type=A.bounded(64, 1920, "pixels"), default=480, help="frame width (default 480)")
+    r.add_argument("--height", type=A.bounded(64, 1080, "pixels"), default=320, help="frame height (default 320)")
+    r.add_argument("--randomised", type=A.bounded(0, A.MAX_ROBOTS - 1), metavar="K",
+                   help="with --state or --gait: robot K of --seed drawn within the spec's tolerances "
+                        "(default: nominal)")
+    r.add_argument("--seed", type=A.seed, default=1, help="seed of the robot and of --episode (default 1)")
+    r.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
+    r.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
+    r.add_argument("--out", required=True, type=_clip_file, metavar="FILE", help="the clip: FILE.gif or FILE.mp4")
+    r.set_defaults(func=run_render)
     m = psub.add_parser("mjcf", help="print the MJCF of the physics robot a run uses (open it in MuJoCo's viewer)")
     m.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
     m.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
@@ -216,4 +264,110 @@ def run_gaits(args) -> int:
     if png is not None:
         lines.append(f"figure: {png}")
     print("\n".join(lines))
+    return 0
+
+
+def run_render(args) -> int:
+    import dataclasses
+
+    from fggrl.physics.render import choose_gl
+
+    gl = choose_gl()  # before mujoco is imported: software GL unless the environment chose
+    from fggrl.errors import require
+    from fggrl.physics.render import INSTALL, RendererUnavailable
+
+    try:
+        import mujoco  # noqa: F401  (it reads MUJOCO_GL once, here)
+    except RuntimeError as exc:  # a MUJOCO_GL it does not know
+        raise RendererUnavailable(f"{str(exc).splitlines()[0]}: use MUJOCO_GL=egl ({INSTALL['egl']}) or osmesa "
+                                  f"({INSTALL['osmesa']})") from None
+    except ImportError:
+        pass  # require() names the extra
+    require("mujoco", "physics", f"physics render (MUJOCO_GL={gl})")
+    from fggrl.model.state import fmt
+    from fggrl.physics.render import Clip, render_frames, write_clip
+    from fggrl.physics.robot import PhysicsRobot
+    from fggrl.physics.spec import load_physics
+    from fggrl.physics.variation import NOMINAL, draw
+    from fggrl.specs.paths import output_file
+    from fggrl.specs.robot import load_robot
+
+    out = output_file(args.out, "--out")
+    robot = load_robot(args.robot)
+    hw, phys = load_physics(args.hardware)
+    phys = dataclasses.replace(phys, rest_rad_s=0.0)  # a clip shows the whole settle, not its early end at rest
+    clip = Clip(args.fps)
+    deficient = (args.deficient,) if args.deficient else ()
+    variation = NOMINAL if args.randomised is None else draw(phys.tolerances, args.seed, args.randomised)
+    model = None
+    if args.episode:
+        from fggrl.physics import study
+
+        seen = {}
+
+        def watch(backend) -> None:
+            seen["sim"] = backend.sim
+            clip.attach(backend.sim)
+            execute = backend.execute
+
+            def captioned(it):
+                legs = "five" if backend.deficient else "six"
+                clip.caption = f"step {it.step} ({legs} legs): {fmt(it.before, deficient=backend.deficient)} -> " \
+                               f"{fmt(it.after, deficient=backend.deficient)}"
+                outcome = execute(it)
+                if outcome.fell:
+                    clip.caption = f"step {it.step}: fell ({outcome.detail.get('fell_by')}), stood up again"
+                    clip.still(backend.sim, 0.4)
+                return outcome
+
+            backend.execute = captioned
+
+        from fggrl.rng import episode_seeds
+
+        study._init(None, args.robot, None, args.hardware, "mujoco", {})
+        study._WORKER["physics"] = (hw, phys)
+        study._WORKER["on_backend"] = watch
+        try:
+            study._episode((0, episode_seeds(args.seed, 1)[0]))
+        finally:
+            study._WORKER["on_backend"] = None
+        model = seen["sim"].model
+    elif args.gait:
+        from fggrl.model.tables import build_tables
+        from fggrl.physics.gaits import catalogue, select, walk
+
+        gait = select(catalogue(build_tables(robot), args.deficient or 0), (args.gait,))[0]
+        pr = PhysicsRobot(robot, hw, phys, seed=args.seed, variation=variation)
+        clip.attach(pr)
+
+        def caption(step, before, after) -> None:
+            shown = gait.deficient
+            clip.caption = (f"{gait.name}, v = {gait.speed}, step {step}: {fmt(before, deficient=shown)} -> "
+                            f"{fmt(after, deficient=shown)}" if after is not None else
+                            f"{gait.name}, step {step}: fell, stood up at the next state")
+            if after is None:
+                clip.still(pr, 0.4)
+
+        walk(pr, gait, args.steps, on_iteration=caption)
+        model = pr.model
+    else:
+        pr = PhysicsRobot(robot, hw, phys, seed=args.seed, variation=variation)
+        clip.attach(pr)
+        clip.caption = f"stood in {fmt(args.state, deficient=deficient)}"
+        pr.stand(args.state, deficient)
+        pr.settle(1.5)
+        pose = pr.judge(pr.supporting(args.state))
+        clip.caption = (f"{fmt(args.state, deficient=deficient)}: fell ({pose.fell_by})" if pose.fell else
+                        f"{fmt(args.state, deficient=deficient)}: stands")
+        pr.energy_j = None
+        pr.settle(0.5)
+        clip.caption = f"stand-up at {fmt(args.stand_up, deficient=deficient)}: tuck, place, push"
+        pr.stand_up(args.stand_up, deficient)
+        clip.caption = f"stood up in {fmt(args.stand_up, deficient=deficient)}"
+        pr.settle(1.0)
+        model = pr.model
+    poses = [p for p in clip.poses if p[0] >= clip.clock_s - args.seconds - 1e-9]
+    frames = render_frames(model, poses, args.width, args.height)
+    write_clip(frames, out, args.fps)
+    print(f"clip: {out} ({len(frames)} frames, {len(frames) / args.fps:.1f} s at {args.fps} fps)")
     return 0

@@ -105,8 +105,10 @@ def select(gaits: list[Gait], names: tuple[str, ...] | None) -> list[Gait]:
 # ----- one walk
 
 
-def walk(pr: PhysicsRobot, gait: Gait, steps: int) -> dict:
-    """``steps`` iterations of ``gait`` on ``pr``: falls, distance (m), simulated time (s), servo work (J)."""
+def walk(pr: PhysicsRobot, gait: Gait, steps: int, on_iteration=None) -> dict:
+    """``steps`` iterations of ``gait`` on ``pr``: falls, distance (m), simulated time (s), servo work (J).
+    ``on_iteration(step, before, after)`` is called before each iteration, and with ``after`` None after a fall
+    (a clip's captions)."""
     cycle = [decode(int(c)) for c in gait.cycle]
     locked = dict(gait.locked)
     pr.stand(cycle[0], gait.deficient, locked)
@@ -116,6 +118,8 @@ def walk(pr: PhysicsRobot, gait: Gait, steps: int) -> dict:
         for step in range(1, steps + 1):
             before, after = cycle[k], cycle[(k + 1) % len(cycle)]
             y0, t0 = float(pr.data.qpos[1]), pr.time_s
+            if on_iteration is not None:
+                on_iteration(step, before, after)
             poses = pr.play(Iteration(step, 1, before, after, gait.speed, pr.robot.landing_rule))
             last = poses[list(poses)[-1]]
             seconds += pr.time_s - t0
@@ -123,6 +127,8 @@ def walk(pr: PhysicsRobot, gait: Gait, steps: int) -> dict:
             if last.fell:
                 falls += 1
                 fell_by[str(last.fell_by)] += 1
+                if on_iteration is not None:
+                    on_iteration(step, before, None)
                 pr.stand(after, gait.deficient, locked)  # stood up where the move was going: every move is tried
                 continue
             distance += float(pr.data.qpos[1]) - y0

@@ -10,8 +10,9 @@ floor, never each other. Contacts are condim 3 (sliding friction only: no torsio
 coefficient is written, since condim 3 ignores them), and a foot's contact uses the foot's friction
 (geom priority), so a randomised robot's drawn friction is the friction MuJoCo applies.
 
-The robot senses as the paper's robot does: the body's switches (``[physics.switches]``) are plungers
-beneath the body, each inside a site with a ``<touch>`` sensor (``switchN``, N = 1.. in the order of
+The robot senses as the paper's robot does: the body's switches (``[physics.switches]``) are the
+rollers of levers beneath the body (the lever drawn, touching nothing; the roller a rigid sphere whose
+lowest point hangs ``reach_cm`` below the underside), each inside a site with a ``<touch>`` sensor (``switchN``, N = 1.. in the order of
 the hardware spec's inputs); each foot has a touch sensor too (``footN``), for the lifted-foot rule.
 A ``Variation`` (fggrl.physics.variation) builds the robot as drawn within the spec's tolerances: its
 link lengths, masses, friction and floor slope (gravity turned); its servo offsets and backlash are
@@ -97,7 +98,9 @@ def _switches(phys: Physics) -> str:
     z = switch_centre_z_m(phys)
     r = phys.switch_radius_m
     return "".join(f"""
-      <geom name="{switch_name(k)}" type="sphere" pos="{_f(x, y, z)}" size="{_f(r)}" mass="0"/>
+      <geom name="{switch_name(k)}_lever" type="capsule" fromto="{_f(x, y, -phys.body_size_m[2] / 2, x, y, z)}"
+            size="0.0015" mass="0" contype="0" conaffinity="0" rgba="0.7 0.7 0.7 1"/>
+      <geom name="{switch_name(k)}" type="sphere" pos="{_f(x, y, z)}" size="{_f(r)}" mass="0" rgba="0.9 0.2 0.1 1"/>
       <site name="{switch_name(k)}" pos="{_f(x, y, z)}" size="{_f(r * SITE_MARGIN)}"/>"""
                    for k, (x, y) in enumerate(phys.switches_m, start=1))
 
@@ -130,11 +133,18 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
     <joint armature="{phys.armature_kgm2:.9g}"/>
     <geom contype="{ROBOT}" conaffinity="{FLOOR}" condim="3" friction="{_f(phys.foot_friction)}" {contact}/>
   </default>
+  <visual>
+    <headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/>
+  </visual>
+  <asset>
+    <texture name="floor" type="2d" builtin="checker" rgb1="0.55 0.6 0.65" rgb2="0.45 0.5 0.55" width="256" height="256"/>
+    <material name="floor" texture="floor" texrepeat="50 50"/>
+  </asset>
   <worldbody>
-    <geom name="floor" type="plane" size="5 5 0.1" contype="{FLOOR}" conaffinity="{ROBOT}"/>
+    <geom name="floor" type="plane" size="5 5 0.1" contype="{FLOOR}" conaffinity="{ROBOT}" material="floor"/>
     <body name="body" pos="0 0 {hip_height_m(hw, phys):.9g}">
       <freejoint name="body"/>
-      <geom name="body" type="box" size="{_f(w / 2, length / 2, h / 2)}" mass="{body_mass:.9g}"/>{_switches(phys)}{legs}
+      <geom name="body" type="box" size="{_f(w / 2, length / 2, h / 2)}" mass="{body_mass:.9g}" rgba="0.3 0.35 0.5 1"/>{_switches(phys)}{legs}
     </body>
   </worldbody>
   <actuator>

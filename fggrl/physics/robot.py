@@ -126,6 +126,7 @@ class PhysicsRobot:
         self.deficient: tuple[int, ...] = ()
         self.locked: dict[int, int] = {}  # leg -> the support position its foot is locked at (planted, dragged)
         self.energy_j: float | None = None  # with a number: the servos' work is metered into it (fggrl.physics.gaits)
+        self.on_steps = None  # called with the number of steps after each run of them (fggrl.physics.render)
         self._dof = np.array([[m.jnt_dofadr[m.joint(joint_name(n, j)).id] for j in JOINTS] for n in range(1, 7)]).ravel()
         self._acts = self._act.ravel()
         self.time_s = 0.0
@@ -286,6 +287,8 @@ class PhysicsRobot:
                 torque = d.actuator_force[acts] + d.qfrc_passive[dof]
                 self.energy_j += float(np.abs(torque * d.qvel[dof]).sum()) * dt
         self.time_s += n * m.opt.timestep
+        if self.on_steps is not None:
+            self.on_steps(n)
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         if bad or not np.isfinite(d.qpos).all():
             what = _LAST_WARNING[0] or ("NaN or Inf in the accelerations" if bad else "NaN in the positions")

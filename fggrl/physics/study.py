@@ -233,6 +233,8 @@ def _episode(args) -> Episode:
         hw, phys = w["physics"]
         variation = draw(phys.tolerances, seed, 0) if spec.randomised_robots else NOMINAL
         inner: RobotBackend = MujocoBackend(setup.robot, hw, phys, events=recorder, seed=seed, variation=variation)
+        if w.get("on_backend") is not None:  # fggrl physics render --episode: the clip watches this robot
+            w["on_backend"](inner)
     else:
         from fggrl.backends.sim import SimBackend
 
