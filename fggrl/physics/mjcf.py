@@ -128,7 +128,7 @@ def mjcf(hw: Hardware, phys: Physics, name: str = "hexapod", variation: Variatio
     return f"""<mujoco model="{name}">
   <!-- servos: {source} -->
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{phys.timestep_s:.9g}" integrator="implicitfast"{gravity}/>
+  <option timestep="{phys.timestep_s:.9g}" integrator="implicitfast" cone="{phys.contact_cone}"{gravity}/>
   <default>
     <joint armature="{phys.armature_kgm2:.9g}"/>
     <geom contype="{ROBOT}" conaffinity="{FLOOR}" condim="3" friction="{_f(phys.foot_friction)}" {contact}/>

@@ -72,6 +72,8 @@ PHYSICS_SCHEMA = {
         "impedance": Field(ListOf(float, min_len=2, max_len=2), minimum=0.0001, maximum=0.9999,
                            why="MuJoCo's impedance lies within (0, 1)", doc="solimp d0 and d_width"),
         "width_mm": Field(float, **POSITIVE, maximum=100.0),
+        "cone": Field(str, required=False, default="pyramidal", choices=("pyramidal", "elliptic"),
+                      doc="MuJoCo's friction cone"),
     }),
     "foot": Field({
         "radius_cm": Field(float, **POSITIVE),
@@ -179,6 +181,7 @@ class Physics:
     contact_dampratio: float = 1.0
     contact_impedance: tuple[float, float] = (0.9, 0.95)
     contact_width_m: float = 0.001
+    contact_cone: str = "pyramidal"  # MuJoCo's friction cone (its default)
     com_sd_m: float = 0.0  # each iteration the body's centre of mass moves by N(0, this) in x and y
     tolerances: Tolerances | None = None
     source: str = ""
@@ -298,6 +301,7 @@ def physics_from_dict(data: dict, hw_raw: dict, path, prefix: str = "physics") -
                    no_load_speed_6v_rad_s=math.radians(sv["no_load_speed_6v_deg_s"]),
                    contact_timeconst_s=ct["timeconst_ms"] / 1000, contact_dampratio=ct["dampratio"],
                    contact_impedance=tuple(ct["impedance"]), contact_width_m=ct["width_mm"] / 1000,
+                   contact_cone=ct["cone"],
                    com_sd_m=data["indefiniteness"]["com_sd_cm"] / 100,
                    tolerances=Tolerances(link_m=tl["link_cm"] / 100, mass_fraction=tl["mass_pct"] / 100,
                                          friction=tl["friction"], servo_offset_rad=math.radians(tl["servo_offset_deg"]),
