@@ -77,6 +77,22 @@ def add_parsers(sub) -> None:
     g.add_argument("--plot", metavar="PNG", help="also write speed, cost of transport and fall rate by gait")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
     g.set_defaults(func=run_gaits)
+    s = psub.add_parser("sensitivity", help="move each tolerance alone to its bounds: the shift of the 50 %% crossing")
+    s.add_argument("--samples", type=A.bounded(1, A.MAX_SAMPLES), default=1000,
+                   help="a seeded sample of about N states, evenly over the margin values (default 1000)")
+    s.add_argument("--transitions", type=A.bounded(0, A.MAX_SAMPLES), default=300,
+                   help="sampled transitions P -> Q played on each robot (default 300; 0: none)")
+    s.add_argument("--speed", type=int, choices=(1, 2, 3, 4), default=1, help="speed of the transitions (default 1)")
+    s.add_argument("--parameters", type=A.names, metavar="LIST",
+                   help="comma-separated [physics.tolerances] keys (default: every one)")
+    s.add_argument("--deficient", type=A.leg, action="append", default=[], metavar="LEG",
+                   help="a leg that never supports (repeatable)")
+    s.add_argument("--seed", type=A.seed, default=1, help="seed of the samples and the bootstrap (default 1)")
+    s.add_argument("--jobs", "-j", type=A.jobs, default=None, help="processes (default and most: every CPU)")
+    s.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
+    s.add_argument("--hardware", help="hardware spec with its [physics] table (default: specs/ea308-hardware.toml)")
+    s.add_argument("--json", action="store_true", help="print one JSON object instead of a report")
+    s.set_defaults(func=run_sensitivity)
     r = psub.add_parser("render", help="a clip of the physics robot (GIF or MP4), MuJoCo's offscreen renderer on "
                                        "software GL")
     what = r.add_mutually_exclusive_group(required=True)
@@ -370,4 +386,58 @@ def run_render(args) -> int:
     frames = render_frames(model, poses, args.width, args.height)
     write_clip(frames, out, args.fps)
     print(f"clip: {out} ({len(frames)} frames, {len(frames) / args.fps:.1f} s at {args.fps} fps)")
+    return 0
+
+
+def run_sensitivity(args) -> int:
+    import json
+    import time
+
+    from fggrl.commands.montecarlo import job_count
+    from fggrl.errors import UsageError, require
+
+    require("mujoco", "physics", "physics sensitivity")
+    from fggrl.physics.sensitivity import PARAMETERS, sensitivity
+    from fggrl.physics.spec import load_physics
+    from fggrl.specs.robot import load_robot
+
+    names = args.parameters or PARAMETERS
+    unknown = [n for n in names if n not in PARAMETERS]
+    if unknown:
+        raise UsageError(f"--parameters: no tolerance {', '.join(unknown)} (expected some of: {', '.join(PARAMETERS)})")
+    robot = load_robot(args.robot)
+    hw, phys = load_physics(args.hardware)
+    jobs = job_count(args.jobs, "local")
+    t0 = time.perf_counter()
+    out = sensitivity(robot, hw, phys, samples=args.samples, transitions=args.transitions, v=args.speed,
+                      seed=args.seed, deficient=tuple(args.deficient), jobs=jobs, parameters=names)
+    out["seconds"], out["jobs"] = round(time.perf_counter() - t0, 3), jobs
+    if args.json:
+        print(json.dumps(out))
+        return 0
+
+    def cm(x):
+        return "-" if x is None else f"{x:+.2f}"
+
+    runs = list(out["nominal"])
+    lines = [f"{out['robots']} robots (the nominal one, and each tolerance alone at a bound), {args.samples:,} states"
+             + (f" and {args.transitions:,} transitions at v = {args.speed}" if args.transitions else "")
+             + f" each ({out['seconds']:.1f} s on {jobs} processes); the 50 % crossing (logistic fit) and its shift"]
+    for what in runs:
+        n = out["nominal"][what]
+        band = n["band_cm"]
+        lines.append(f"  nominal, {what.replace('_', ' ')}: {'-' if n['margin_cm'] is None else n['margin_cm']:} cm "
+                     f"[{band[0]}, {band[1]}]")
+    lines.append(f"{'parameter':<22} {'bound':<18} " + "  ".join(f"{w.replace('_', ' ') + ' shift [95 %]':>32}"
+                                                              for w in runs))
+    for row in out["parameters"]:
+        for b in row["bounds"]:
+            cells = []
+            for what in runs:
+                sh = b[what]["shift"]
+                cells.append(f"{cm(sh['shift_cm'])} cm [{cm(sh['band_cm'][0])}, {cm(sh['band_cm'][1])}]"
+                             if not b["nominal"] else "(the nominal robot)")
+            lines.append(f"{row['parameter']:<22} {b['bound'] + ' ' + format(b['value'], 'g'):<18} "
+                         + "  ".join(f"{c:>32}" for c in cells))
+    print("\n".join(lines))
     return 0

@@ -115,4 +115,45 @@ def fitted_border(margins: np.ndarray, fell: np.ndarray, level: float = 0.5, see
     return out
 
 
-__all__ = ["fit", "fitted_border", "crossing_of", "METHOD", "REPLICATES"]
+def fitted_shift(margins: np.ndarray, base: np.ndarray, moved: np.ndarray, level: float = 0.5, seed: int = 1,
+                 replicates: int = REPLICATES) -> dict:
+    """How far the fitted crossing moves from the trials ``base`` to the trials ``moved`` of the same samples (one
+    robot each: ``fell[i]``): the shift of the point estimates, and a paired bootstrap band (the same states
+    resampled, within their margin values, for both)."""
+    margins = np.asarray(margins, float)
+    keep = ~np.isnan(margins)
+    m = margins[keep]
+    a, b = np.asarray(base, bool)[keep].astype(float), np.asarray(moved, bool)[keep].astype(float)
+    values, group = np.unique(m, return_inverse=True)
+
+    def m50(f: np.ndarray, w: np.ndarray) -> float | None:
+        return crossing_of(fit(values, np.bincount(group, f * w, len(values)), np.bincount(group, w, len(values))),
+                           level)
+
+    ones = np.ones(m.size)
+    x0, x1 = m50(a, ones), m50(b, ones)
+    out = {"level": level, "method": METHOD, "shift_cm": None, "band_cm": [None, None], "replicates": 0,
+           "replicates_without_crossing": 0}
+    if x0 is None or x1 is None:
+        return out
+    out["shift_cm"] = round(float(x1 - x0), 4)
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(STREAM, 1)))
+    strata = [np.flatnonzero(group == g) for g in range(len(values))]
+    found, missing = [], 0
+    for _ in range(replicates):
+        w = np.zeros(m.size)
+        for idx in strata:
+            np.add.at(w, rng.choice(idx, idx.size), 1.0)
+        y0, y1 = m50(a, w), m50(b, w)
+        if y0 is None or y1 is None:
+            missing += 1
+        else:
+            found.append(y1 - y0)
+    out["replicates"], out["replicates_without_crossing"] = replicates, missing
+    if found:
+        lo, hi = np.percentile(found, [2.5, 97.5])
+        out["band_cm"] = [round(float(lo), 4), round(float(hi), 4)]
+    return out
+
+
+__all__ = ["fit", "fitted_border", "fitted_shift", "crossing_of", "METHOD", "REPLICATES"]

@@ -156,18 +156,21 @@ def crossing(margins: list[float], values: list[float], level: float) -> float |
 _WORKER: dict = {}
 
 
-def _init(robot: Robot, hw: Hardware, phys: Physics, seed: int, randomised: bool) -> None:
+def _init(robot: Robot, hw: Hardware, phys: Physics, seed: int, randomised: bool, variations=None) -> None:
     # every sensor judges (switch_only is read off the same trials); the nominal robot is the spec's, with no
     # indefiniteness; a randomised one keeps its centre-of-mass offset and the spec's per-iteration draw
     phys = dataclasses.replace(phys, fall_rule=FallRule.SENSORS, com_sd_m=phys.com_sd_m if randomised else 0.0)
-    _WORKER.update(robot=robot, hw=hw, phys=phys, seed=seed, randomised=randomised, robots={})
+    if variations is not None:  # robots given one by one (fggrl.physics.sensitivity): no indefiniteness
+        phys = dataclasses.replace(phys, com_sd_m=0.0)
+    _WORKER.update(robot=robot, hw=hw, phys=phys, seed=seed, randomised=randomised, robots={}, variations=variations)
 
 
 def _robot(index: int, chunk: int) -> PhysicsRobot:
     """Robot ``index`` (the nominal one unless randomised), its backlash stream that of ``chunk``."""
     w = _WORKER
     if index not in w["robots"]:
-        variation = draw(w["phys"].tolerances, w["seed"], index) if w["randomised"] else NOMINAL
+        variation = (w["variations"][index] if w["variations"] is not None else
+                     draw(w["phys"].tolerances, w["seed"], index) if w["randomised"] else NOMINAL)
         w["robots"][index] = PhysicsRobot(w["robot"], w["hw"], w["phys"], variation=variation)
     pr = w["robots"][index]
     pr.reseed(np.random.SeedSequence(robot_stream(w["seed"], index).entropy,
@@ -287,30 +290,33 @@ def _group(codes, verdicts: list[list], margins, robot: Robot, randomised: bool,
     return out
 
 
-def _robots(robots: int | None) -> tuple[int, bool]:
+def _robots(robots: int | None, variations=None) -> tuple[int, bool]:
+    if variations is not None:
+        return len(variations), True
     if robots is not None and robots < 1:
         raise ValueError(f"robots must be at least 1, got {robots}")
     return (1, False) if robots is None else (robots, True)
 
 
 def compare_states(robot: Robot, hw: Hardware, phys: Physics, *, samples: int | None = None, seed: int = 1,
-                   deficient=(), jobs: int = 1, robots: int | None = None) -> Comparison:
+                   deficient=(), jobs: int = 1, robots: int | None = None, variations=None) -> Comparison:
     """Stand every state (or a stratified sample) in physics, on the nominal robot or on ``robots`` robots
-    drawn within the spec's tolerances; group the falls by the model's margin."""
-    n, randomised = _robots(robots)
+    drawn within the spec's tolerances (or on the robots ``variations``, without indefiniteness); group the
+    falls by the model's margin."""
+    n, randomised = _robots(robots, variations)
     margins = margin_table(robot, deficient)
     codes = stratified_sample(margins, samples, seed, distinct_states(deficient))
-    verdicts = _map(_stand_chunk, list(codes), CHUNK, (tuple(deficient),), n, (robot, hw, phys, seed, randomised),
-                    jobs)
+    verdicts = _map(_stand_chunk, list(codes), CHUNK, (tuple(deficient),), n,
+                    (robot, hw, phys, seed, randomised, variations), jobs)
     return _group(codes, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient), seed)
 
 
 def compare_transitions(robot: Robot, hw: Hardware, phys: Physics, *, v: int, samples: int, seed: int = 1,
-                        deficient=(), jobs: int = 1, robots: int | None = None) -> Comparison:
+                        deficient=(), jobs: int = 1, robots: int | None = None, variations=None) -> Comparison:
     """Transitions P -> Q at speed ``v``: P drawn among states stable in the model (stratified by the margin
     of a uniformly drawn legal successor Q), the robot stood in P, the iteration played; rows by Q's margin.
-    ``robots`` as for compare_states."""
-    n, randomised = _robots(robots)
+    ``robots`` and ``variations`` as for compare_states."""
+    n, randomised = _robots(robots, variations)
     margins = margin_table(robot, deficient)
     rng = np.random.default_rng(seed)
     distinct = distinct_states(deficient)
@@ -321,7 +327,7 @@ def compare_transitions(robot: Robot, hw: Hardware, phys: Physics, *, v: int, sa
         q = decode(int(rng.choice(succ)))
         pairs.append((int(p), encode(tuple(RETURN if i in deficient else s for i, s in enumerate(q, start=1)))))
     verdicts = _map(_transition_chunk, pairs, CHUNK // 16, (v, tuple(deficient)), n,
-                    (robot, hw, phys, seed, randomised), jobs)
+                    (robot, hw, phys, seed, randomised, variations), jobs)
     qs = [q for _, q in pairs]
     return _group(qs, verdicts, margins, robot, randomised, lambda c: fmt(int(c), deficient=deficient), seed)
 
