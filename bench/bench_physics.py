@@ -11,6 +11,8 @@ process, so that a loaded machine shows up as a slower baseline rather than as a
   - with ``--compare``: the whole default ``fggrl physics compare --jobs 2`` in a fresh interpreter: wall time,
     CPU time of all its processes, and CPU per sample (states + transitions);
   - with ``--study``: the whole ``fggrl robot-study --jobs 2`` (30 episodes) in a fresh interpreter;
+  - with ``--gaits``: the whole default ``fggrl physics gaits --jobs 2`` (issue 26: under 3 minutes), and a
+    10-second clip, ``fggrl physics render --gait fig7 --steps 8 --seconds 10`` (under 1 minute; software GL);
   - with ``--against REV``: each of those commands also with the fggrl of git revision REV (``git archive``),
     in the same bench run, and the ratios (e.g. ``--against 5038695``, the revision before issue 22).
 
@@ -60,6 +62,7 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=400)
     ap.add_argument("--compare", action="store_true", help="also time the full physics compare (minutes)")
     ap.add_argument("--study", action="store_true", help="also time the 30-episode robot study (minutes)")
+    ap.add_argument("--gaits", action="store_true", help="also time the default physics gaits and a 10 s clip")
     ap.add_argument("--against", metavar="REV", help="also run the commands with the fggrl of git revision REV")
     ap.add_argument("--keep", metavar="DIR", help="write each command's JSON (this revision's) into DIR")
     args = ap.parse_args()
@@ -151,6 +154,13 @@ def main() -> None:
     if args.study:
         command(["robot-study", "--jobs", "2", "--json"], "fggrl robot-study --jobs 2 (30 episodes)",
                 specs=("--study", "--hardware"))
+    if args.gaits:  # new in issue 26: nothing to run them against at an older revision
+        old = None
+        command(["physics", "gaits", "--jobs", "2", "--json"], "fggrl physics gaits --jobs 2 (default: 8 gaits, "
+                "5 robots, 30 iterations)")
+        clip = Path(scratch.name) / "clip.gif"
+        command(["physics", "render", "--gait", "fig7", "--steps", "8", "--seconds", "10", "--out", str(clip)],
+                "fggrl physics render --gait fig7 --steps 8 --seconds 10 (a 10 s GIF, 480 x 320)")
 
 
 if __name__ == "__main__":
