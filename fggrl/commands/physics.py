@@ -99,8 +99,9 @@ def add_parsers(sub) -> None:
     what.add_argument("--state", type=_state, metavar="S", help="stand in state S and settle (a fall, if it falls), "
                                                                  "then stand up at --stand-up")
     what.add_argument("--gait", metavar="G", help="walk gait G of `physics gaits` (tripod, ripple, fig4, ...)")
-    what.add_argument("--episode", action="store_true", help="one episode of `fggrl robot-study` (seed --seed): "
-                                                             "the five-legged cycle it learns")
+    what.add_argument("--episode", nargs="?", type=A.bounded(0, A.MAX_EPISODES - 1, "episode"), const=0,
+                      metavar="N", help="episode N (default 0) of `fggrl robot-study --seed S`, on its own robot: "
+                                        "the five-legged cycle it learns")
     r.add_argument("--stand-up", type=_state, default=(3,) * 6, metavar="S",
                    help="with --state: the state the stand-up puts the robot in (default 3-3-3-3-3-3)")
     r.add_argument("--deficient", type=A.leg, metavar="LEG", help="with --gait or --state: a leg held lifted")
@@ -316,7 +317,7 @@ def run_render(args) -> int:
     deficient = (args.deficient,) if args.deficient else ()
     variation = NOMINAL if args.randomised is None else draw(phys.tolerances, args.seed, args.randomised)
     model = None
-    if args.episode:
+    if args.episode is not None:
         from fggrl.physics import study
 
         seen = {}
@@ -338,13 +339,13 @@ def run_render(args) -> int:
 
             backend.execute = captioned
 
-        from fggrl.rng import episode_seeds
+        from fggrl.rng import episode_seed
 
         study._init(None, args.robot, None, args.hardware, "mujoco", {})
         study._WORKER["physics"] = (hw, phys)
         study._WORKER["on_backend"] = watch
         try:
-            study._episode((0, episode_seeds(args.seed, 1)[0]))
+            study._episode((args.episode, episode_seed(args.seed, args.episode)))
         finally:
             study._WORKER["on_backend"] = None
         model = seen["sim"].model
