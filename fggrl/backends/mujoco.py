@@ -1,8 +1,9 @@
 """The physics robot: a MuJoCo hexapod built from the hardware spec, behind the backend contract.
 
 An iteration is played in the paper's phases (section 5.1) with the serial robot's foot targets and
-inverse kinematics (fggrl.physics.robot); the robot falls when a body switch closes, or when after the
-settle time it is tilted past the spec's limit or rests on a lifted foot (the criterion is logged). A
+inverse kinematics (fggrl.physics.robot); the robot falls when a body switch closes (the spec's
+``fall_rule = "switch"``, the paper's robot's sense), or under ``"sensors"`` also when after the settle it
+rests on a lifted foot or is tilted past the spec's limit (the criterion is logged). A
 deficient leg (the experiment's failure) is held lifted. Each phase's body pose, switches and feet on
 the floor go to /fggrl/physics, stamped with the simulated time at the end of that phase: the backend
 keeps the run's simulated clock (``simulated_ns``), which a run's recorder uses as the log time (the
