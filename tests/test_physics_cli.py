@@ -36,8 +36,8 @@ def _hardware(tmp_path, old: str, new: str):
     ("operating_force_n = 0.5", "operating_force_n = 0.0", "physics.switches.operating_force_n"),
     ("position_cm = [[-3.5, -15.0], [3.5, -15.0], [-3.5, 15.0], [3.5, 15.0]]", "position_cm = [[-3.5, -15.0]]",
      "physics.switches.position_cm"),
-    ("reach_cm = 5.3", "reach_cm = 6.5", "physics.switches.reach_cm"),  # the rollers in the floor
-    ("reach_cm = 5.3", "reach_cm = 0.2", "physics.switches.reach_cm"),  # shorter than the roller
+    ("reach_cm = 4.8", "reach_cm = 6.5", "physics.switches.reach_cm"),  # the rollers in the floor
+    ("reach_cm = 4.8", "reach_cm = 0.2", "physics.switches.reach_cm"),  # shorter than the roller
     ('fall_rule = "switch"', 'fall_rule = "tilt"', "physics.fall_rule"),
     ("battery_v = [4.8, 6.0]", "battery_v = [6.0, 4.8]", "physics.tolerances.battery_v"),
     ("battery_v = [4.8, 6.0]", "battery_v = [4.8, 7.2]", "physics.tolerances.battery_v[1]"),

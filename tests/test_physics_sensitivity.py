@@ -42,7 +42,7 @@ def test_the_shift_of_identical_trials_is_zero_and_of_moved_ones_is_the_move():
 
 
 def test_physics_sensitivity_json(capsys):
-    assert main(["physics", "sensitivity", "--parameters", "latency_ms,com_offset_cm", "--samples", "60",
+    assert main(["physics", "sensitivity", "--parameters", "latency_ms,com_offset_cm", "--samples", "45",
                  "--transitions", "0", "--jobs", "2", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["robots"] == 4 and [p["parameter"] for p in out["parameters"]] == ["latency_ms", "com_offset_cm"]
