@@ -372,16 +372,15 @@ def run_render(args) -> int:
         clip.attach(pr)
         clip.caption = f"stood in {fmt(args.state, deficient=deficient)}"
         pr.stand(args.state, deficient)
-        pr.settle(1.5)
+        pr.settle(1.5, watch=False)
         pose = pr.judge(pr.supporting(args.state))
         clip.caption = (f"{fmt(args.state, deficient=deficient)}: fell ({pose.fell_by})" if pose.fell else
                         f"{fmt(args.state, deficient=deficient)}: stands")
-        pr.energy_j = None
-        pr.settle(0.5)
+        pr.settle(0.5, watch=False)
         clip.caption = f"stand-up at {fmt(args.stand_up, deficient=deficient)}: tuck, place, push"
         pr.stand_up(args.stand_up, deficient)
         clip.caption = f"stood up in {fmt(args.stand_up, deficient=deficient)}"
-        pr.settle(1.0)
+        pr.settle(1.0, watch=False)
         model = pr.model
     poses = [p for p in clip.poses if p[0] >= clip.clock_s - args.seconds - 1e-9]
     frames = render_frames(model, poses, args.width, args.height)

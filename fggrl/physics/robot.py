@@ -254,18 +254,18 @@ class PhysicsRobot:
             waited += self._frame * self.phys.timestep_s
         return True
 
-    def settle(self, seconds: float) -> bool:
+    def settle(self, seconds: float, watch: bool = True) -> bool:
         """Hold every target for ``seconds`` (checked once per servo frame), or until the body is at rest: at two
         frames in a row turning slower than physics.rest_deg_s and not speeding up by as much within a frame (a
         rocking body at the end of its swing turns slowly but accelerates), and moving no faster than its ends
         would if it turned so (a body dropping level does not turn); the clock counts the whole settle.
-        False if a body switch closed."""
+        False if a body switch closed (with ``watch`` False it goes on: a clip of a fall)."""
         n = max(1, round(seconds / self.phys.timestep_s))
         rest, still = self.phys.rest_rad_s, 0
         reach = max(self.phys.body_size_m) / 2  # a point this far from the centre turns at rest * reach
         d = self.data
         for k in range(0, n, self._frame):
-            if not self._step(min(self._frame, n - k)):
+            if not self._step(min(self._frame, n - k)) and watch:
                 return False
             turning = max(np.abs(d.qvel[3:6]).max(), np.abs(d.qacc[3:6]).max() * SERVO_FRAME_S,
                           (np.abs(d.qvel[:3]).max() + np.abs(d.qacc[:3]).max() * SERVO_FRAME_S) / reach)
