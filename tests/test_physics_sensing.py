@@ -209,3 +209,16 @@ def test_the_settle_ends_early_only_at_rest(robot, specs):
         a, b = early.stands(decode(int(c))), whole.stands(decode(int(c)))
         assert a.fell_by == b.fell_by and abs(a.tilt_deg - b.tilt_deg) < 0.5, (decode(int(c)), a, b)
         assert a.time_s == pytest.approx(b.time_s)  # the clock counts the whole settle
+
+
+def test_the_gears_rest_within_their_play_at_every_iteration_and_never_wander(robot, specs):
+    """Backlash and deadband are redrawn at each stand and iteration around the commanded angle: however many
+    draws, a servo's error stays within half its backlash plus half its deadband."""
+    hw, phys = specs
+    for v in (dataclasses.replace(NOMINAL, deadband_rad=((0.01,) * 3,) * 6),
+              dataclasses.replace(NOMINAL, backlash_rad=((0.02,) * 3,) * 6, deadband_rad=((0.01,) * 3,) * 6)):
+        pr = PhysicsRobot(robot, hw, phys, seed=1, variation=v)
+        bound = (np.array(v.backlash_rad) + np.array(v.deadband_rad)) / 2
+        for _ in range(300):
+            pr._draw_play()
+            assert (np.abs(pr._play) <= bound + 1e-12).all()

@@ -221,11 +221,13 @@ class PhysicsRobot:
     def _draw_play(self) -> None:
         """Where each servo stops now: anywhere within its backlash and within its deadband."""
         b = np.array(self.variation.backlash_rad)
-        if b.any():
-            self._play = self.rng.uniform(-b / 2, b / 2)
         db = np.array(self.variation.deadband_rad)
-        if db.any():
-            self._play = self._play + self.rng.uniform(-db / 2, db / 2)
+        play = np.zeros((6, 3))
+        if b.any():
+            play = self.rng.uniform(-b / 2, b / 2)
+        if db.any():  # added to this draw, never to the last one (that would be a random walk)
+            play = play + self.rng.uniform(-db / 2, db / 2)
+        self._play = play
 
     def move(self, feet: Mapping[int, Foot], seconds: float, watch: bool = True) -> bool:
         """Ramp the joint targets of the legs in ``feet`` to their foot targets over ``seconds``, then wait
