@@ -92,7 +92,9 @@ def main() -> None:
         a, b = five[k % 5], five[(k + 1) % 5]
         if k % 5 == 0:
             pr.stand(a, (6,))
-        pr.play(Iteration(k + 1, 1, a, b, 1, rule))
+        poses = pr.play(Iteration(k + 1, 1, a, b, 1, rule))
+        if poses[list(poses)[-1]].fell:  # a fallen robot's next moves would end at once: stand it up where the move
+            pr.stand(b, (6,))  # was going, as physics gaits does (the stand is timed with the iteration)
 
     t1 = cpu_each(five_step, args.iterations)
     sim = SimBackend(build_tables(robot))
@@ -111,7 +113,8 @@ def main() -> None:
     print(f"baseline (pure-Python workload): {1000 * b:.1f} ms CPU (median of {len(base)})")
     print(f"physics iteration, tripod v=4:          {ms(t4):6.2f} ms CPU median ({len(t4)} iterations; target < 20 ms)"
           f"  = {ms(t4) / (1000 * b):.2f} baselines")
-    print(f"physics iteration, five legs v=1:       {ms(t1):6.2f} ms CPU median ({len(t1)} iterations)"
+    print(f"physics iteration, five legs v=1:       {ms(t1):6.2f} ms CPU median ({len(t1)} iterations, Fig. 4's cycle; "
+          "a fall ends its iteration early)"
           f"  = {ms(t1) / (1000 * b):.2f} baselines")
     print(f"model robot iteration (sim backend):    {1000 * ms(ts):6.2f} us CPU median; physics / model = "
           f"{ms(t4) / ms(ts):,.0f}x")
