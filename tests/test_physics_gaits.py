@@ -7,7 +7,7 @@ import pytest
 
 from fggrl.cli import main
 from fggrl.model.state import decode
-from fggrl.physics.gaits import Gait, catalogue, walk
+from fggrl.physics.gaits import catalogue, walk
 from fggrl.physics.robot import PhysicsRobot
 
 

@@ -1,5 +1,7 @@
 """``fggrl physics compare``: the model's stability margins against MuJoCo physics, state by state;
+``fggrl physics sensitivity``: each tolerance alone at its bounds, and how far it moves the border;
 ``fggrl physics gaits``: fixed gaits walked in physics (speed, cost of transport, fall rate);
+``fggrl physics render``: a clip (GIF or MP4) through MuJoCo's offscreen renderer;
 ``fggrl physics mjcf``: the MJCF of the robot a run uses."""
 
 from __future__ import annotations
