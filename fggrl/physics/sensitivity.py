@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-
 from fggrl.physics.border import fitted_border, fitted_shift
 from fggrl.physics.compare import compare_states, compare_transitions
 from fggrl.physics.spec import Tolerances
