@@ -159,7 +159,7 @@ def main() -> None:
                 specs=("--study", "--hardware"))
     if args.gaits:  # new in issue 26: nothing to run them against at an older revision
         old = None
-        command(["physics", "gaits", "--jobs", "2", "--json"], "fggrl physics gaits --jobs 2 (default: 8 gaits, "
+        command(["physics", "gaits", "--jobs", "2", "--json"], "fggrl physics gaits --jobs 2 (default: 9 gaits, "
                 "5 robots, 30 iterations)")
         clip = Path(scratch.name) / "clip.gif"
         command(["physics", "render", "--gait", "fig7", "--steps", "8", "--seconds", "10", "--out", str(clip)],

@@ -70,3 +70,32 @@ def test_bad_gaits_arguments_are_one_line_and_exit_2(capsys, argv, named):
     assert main(["physics", "gaits", "--steps", "1", "--robots", "1", "--jobs", "1", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and named in err
+
+
+def test_fggrls_learned_cycle_is_a_legal_five_legged_cycle(robot):
+    """The first pattern an episode of the robot study learns on the model's robot, in walking order: a cycle
+    of legal moves at v = 1, leg 6 deficient (its command left as the pattern had it)."""
+    from fggrl.model.stepping import successors
+    from fggrl.physics.gaits import learned_gaits
+
+    (gait,) = learned_gaits(1)
+    assert gait.name == "fggrl-learned" and gait.speed == 1 and gait.deficient == (6,)
+    cycle = list(gait.cycle)
+    assert len(cycle) >= 2 and len(set(cycle)) == len(cycle) and cycle[0] == min(cycle)
+    for p, q in zip(cycle, cycle[1:] + cycle[:1]):
+        assert q in set(int(c) for c in successors(decode(p), 1, robot.landing_rule))
+
+
+def test_a_pattern_cycle_is_read_in_walking_order_from_its_smallest_state():
+    from fggrl.episode import StepRecord
+    from fggrl.physics.study import load_study, pattern_cycle
+
+    spec = load_study()
+
+    def rec(step, state, nxt):
+        return StepRecord(0, step, "E", "five", state, nxt, 1, 1, "memorized-state", 2.0, 1.0, 1, 0, 1, 1)
+
+    walk = [30, 20, 10, 40] * 4  # a cycle 30 -> 20 -> 10 -> 40 -> 30 walked at first attempts
+    records = [rec(k + 1, a, b) for k, (a, b) in enumerate(zip(walk, walk[1:]))]
+    assert pattern_cycle(records, spec.pattern_steps) == (10, 40, 30, 20)
+    assert pattern_cycle(records[:3], spec.pattern_steps) is None  # too short to be a pattern

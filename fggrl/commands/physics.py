@@ -61,7 +61,7 @@ def add_parsers(sub) -> None:
                                       "transport, fall rate")
     g.add_argument("--gaits", type=A.names, metavar="LIST",
                    help="comma-separated gaits (default: every one this failure has: tripod, ripple, wave, "
-                        "optimum-v1..v4, fig4, fig7)")
+                        "optimum-v1..v4, fig4, fig7, fggrl-learned)")
     g.add_argument("--robots", type=A.bounded(1, MAX_GAIT_ROBOTS), default=5, metavar="N",
                    help=f"robots drawn within the spec's [physics.tolerances] per gait (default 5; at most "
                         f"{MAX_GAIT_ROBOTS:,})")
@@ -248,7 +248,12 @@ def run_gaits(args) -> int:
         output_file(args.plot, "--plot")
     robot = load_robot(args.robot)
     hw, phys = load_physics(args.hardware)
-    gaits = select(catalogue(build_tables(robot), args.deficient or 0, args.locked or 0, args.locked_at), args.gaits)
+    from fggrl.physics.gaits import learned_gaits
+
+    every = catalogue(build_tables(robot), args.deficient or 0, args.locked or 0, args.locked_at)
+    if args.robot is None and (not args.gaits or "fggrl-learned" in args.gaits):
+        every += learned_gaits(args.seed)  # the robot study's episodes learn on the shipped robot
+    gaits = select(every, args.gaits)
     jobs = job_count(args.jobs, "local")
     t0 = time.perf_counter()
     rows = [r.as_dict(phys.body_size_m[1]) for r in walk_gaits(robot, hw, phys, gaits, robots=args.robots,
@@ -266,7 +271,7 @@ def run_gaits(args) -> int:
         return 0
     lines = [f"{len(rows)} gaits, each {args.steps} iterations on {args.robots} robots drawn within the spec's "
              f"tolerances ({seconds:.1f} s on {jobs} processes); a fall is the spec's rule ({phys.fall_rule}):",
-             f"{'gait':<12} {'v':>2}  {'fell':>14}  {'cm/s [95 %]':>20}  {'body lengths/s':>14}  "
+             f"{'gait':<14} {'v':>2}  {'fell':>14}  {'cm/s [95 %]':>20}  {'body lengths/s':>14}  "
              f"{'cost of transport [95 %]':>26}"]
 
     def iv(d, k=2):
@@ -276,10 +281,10 @@ def run_gaits(args) -> int:
 
     for r in rows:
         f = r["fall_rate"]
-        lines.append(f"{r['gait']:<12} {r['speed']:>2}  {100 * f['rate']:5.1f} % [{100 * f['ci95'][0]:3.0f}, "
+        lines.append(f"{r['gait']:<14} {r['speed']:>2}  {100 * f['rate']:5.1f} % [{100 * f['ci95'][0]:3.0f}, "
                      f"{100 * f['ci95'][1]:3.0f}]  {iv(r['cm_per_s']):>20}  {iv(r['body_lengths_per_s'], 3):>14}  "
                      f"{iv(r['cost_of_transport']):>26}")
-        lines.append(f"{'':<15}{' -> '.join(r['cycle'])}")
+        lines.append(f"{'':<17}{' -> '.join(r['cycle'])}")
     if png is not None:
         lines.append(f"figure: {png}")
     print("\n".join(lines))

@@ -9,7 +9,10 @@ the paper's phases (fggrl.physics.robot), on N robots drawn within the spec's to
 - the exact optimum cycle (fggrl.optimum, ``fggrl optimum``: the largest minimum margin) at each speed on
   six legs, at v = 1 with a leg failed (its "model" space: every legal move of the working legs);
 - the paper's learned five-legged cycles, leg 6 deficient: Fig. 4's (simulation) and section 7's (the
-  robot's, Fig. 7), walked whatever the failure asked for.
+  robot's, Fig. 7), walked whatever the failure asked for;
+- FGGRL's own learned cycle (``fggrl-learned``): the first pattern learned by an episode of the robot study
+  (fggrl.physics.study.learned_cycle: the literal readings, leg 6 deficient, seeded by ``seed``) on the
+  model's robot, walked in physics.
 
 A failed leg is ``deficient`` (held in the return position: it never supports, section 5) or ``locked``
 (held at a support position relative to the body: planted and dragged along, bearing weight, as
@@ -90,6 +93,14 @@ def catalogue(tables, deficient: int = 0, locked: int = 0, locked_at: int = 3) -
     for name, cycle in PAPER_CYCLES.items():
         out.append(Gait(name, 1, tuple(encode((*s, RETURN)) for s in cycle), (PAPER_LEG,)))
     return out
+
+
+def learned_gaits(seed: int = 1) -> list[Gait]:
+    """FGGRL's learned five-legged cycle on the model's robot (module doc); none if no episode learns one."""
+    from fggrl.physics.study import learned_cycle
+
+    found = learned_cycle(seed, PAPER_LEG)
+    return [] if found is None else [Gait("fggrl-learned", 1, found[1], (PAPER_LEG,))]
 
 
 def select(gaits: list[Gait], names: tuple[str, ...] | None) -> list[Gait]:

@@ -95,6 +95,46 @@ def learned_pattern(records: list[StepRecord], length: int) -> tuple[int, frozen
     return None
 
 
+def pattern_cycle(records: list[StepRecord], length: int) -> tuple[int, ...] | None:
+    """The first learned pattern's cycle, in walking order from its smallest state (None if none is learned):
+    the states between the two visits of the state the pattern's window revisits."""
+    found = learned_pattern(records, length)
+    if found is None:
+        return None
+    i, _ = found
+    window = records[i - length + 1:i + 1]
+    path = [w.state for w in window] + [window[-1].next]
+    for end in range(1, len(path)):
+        if path[end] in path[:end]:
+            cycle = path[path.index(path[end]):end]
+            k = cycle.index(min(cycle))
+            return tuple(cycle[k:] + cycle[:k])
+    return None
+
+
+def learned_cycle(seed: int = 1, leg: int = 6, episodes: int = 30, backend: str = "sim") -> tuple[int, tuple[int, ...]] | None:
+    """(episode, cycle): the first of ``episodes`` episodes of the robot study seeded ``seed`` whose deficient leg is
+    ``leg`` that learns a pattern on ``backend`` (the model's robot by default), and its cycle; None if none does."""
+    from fggrl.rng import episode_seed
+    from fggrl.runtime.runner import run_episode
+
+    _init(None, None, None, None, backend, {})
+    spec = _WORKER["spec"]
+    if leg not in spec.deficient_legs:
+        return None
+    for index in range(episodes):
+        if spec.deficient_legs[index % len(spec.deficient_legs)] != leg:
+            continue
+        setup = _WORKER["setups"][leg]
+        from fggrl.backends.sim import SimBackend
+
+        records = run_episode(setup, episode_seed(seed, index), backend=SimBackend(setup.tables), episode=index)
+        cycle = pattern_cycle(records, spec.pattern_steps)
+        if cycle is not None:
+            return index, cycle
+    return None
+
+
 def categorise(records: list[StepRecord], spec: StudySpec) -> tuple[str, int | None]:
     """Section 7's category of one episode, and the step its first pattern was learned at."""
     found = learned_pattern(records, spec.pattern_steps)
@@ -312,4 +352,5 @@ def run_study(spec_path_: str | None = None, *, backend: str = "mujoco", seed: i
 
 
 __all__ = ["CATEGORIES", "StudySpec", "Study", "Episode", "load_study", "categorise", "learned_pattern",
+           "pattern_cycle", "learned_cycle",
            "run_study", "border_states"]
