@@ -11,6 +11,8 @@ process, so that a loaded machine shows up as a slower baseline rather than as a
   - with ``--compare``: the whole default ``fggrl physics compare --jobs 2`` in a fresh interpreter: wall time,
     CPU time of all its processes, and CPU per sample (states + transitions);
   - with ``--study``: the whole ``fggrl robot-study --jobs 2`` (30 episodes) in a fresh interpreter;
+  - with ``--gaits``: the whole default ``fggrl physics gaits --jobs 2`` (issue 26: under 3 minutes), and a
+    10-second clip, ``fggrl physics render --gait fig7 --steps 8 --seconds 10`` (under 1 minute; software GL);
   - with ``--against REV``: each of those commands also with the fggrl of git revision REV (``git archive``),
     in the same bench run, and the ratios (e.g. ``--against 5038695``, the revision before issue 22).
 
@@ -60,6 +62,7 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=400)
     ap.add_argument("--compare", action="store_true", help="also time the full physics compare (minutes)")
     ap.add_argument("--study", action="store_true", help="also time the 30-episode robot study (minutes)")
+    ap.add_argument("--gaits", action="store_true", help="also time the default physics gaits and a 10 s clip")
     ap.add_argument("--against", metavar="REV", help="also run the commands with the fggrl of git revision REV")
     ap.add_argument("--keep", metavar="DIR", help="write each command's JSON (this revision's) into DIR")
     args = ap.parse_args()
@@ -89,7 +92,9 @@ def main() -> None:
         a, b = five[k % 5], five[(k + 1) % 5]
         if k % 5 == 0:
             pr.stand(a, (6,))
-        pr.play(Iteration(k + 1, 1, a, b, 1, rule))
+        poses = pr.play(Iteration(k + 1, 1, a, b, 1, rule))
+        if poses[list(poses)[-1]].fell:  # a fallen robot's next moves would end at once: stand it up where the move
+            pr.stand(b, (6,))  # was going, as physics gaits does (the stand is timed with the iteration)
 
     t1 = cpu_each(five_step, args.iterations)
     sim = SimBackend(build_tables(robot))
@@ -108,7 +113,8 @@ def main() -> None:
     print(f"baseline (pure-Python workload): {1000 * b:.1f} ms CPU (median of {len(base)})")
     print(f"physics iteration, tripod v=4:          {ms(t4):6.2f} ms CPU median ({len(t4)} iterations; target < 20 ms)"
           f"  = {ms(t4) / (1000 * b):.2f} baselines")
-    print(f"physics iteration, five legs v=1:       {ms(t1):6.2f} ms CPU median ({len(t1)} iterations)"
+    print(f"physics iteration, five legs v=1:       {ms(t1):6.2f} ms CPU median ({len(t1)} iterations, Fig. 4's cycle; "
+          "a fall ends its iteration early)"
           f"  = {ms(t1) / (1000 * b):.2f} baselines")
     print(f"model robot iteration (sim backend):    {1000 * ms(ts):6.2f} us CPU median; physics / model = "
           f"{ms(t4) / ms(ts):,.0f}x")
@@ -151,6 +157,13 @@ def main() -> None:
     if args.study:
         command(["robot-study", "--jobs", "2", "--json"], "fggrl robot-study --jobs 2 (30 episodes)",
                 specs=("--study", "--hardware"))
+    if args.gaits:  # new in issue 26: nothing to run them against at an older revision
+        old = None
+        command(["physics", "gaits", "--jobs", "2", "--json"], "fggrl physics gaits --jobs 2 (default: 9 gaits, "
+                "5 robots, 30 iterations)")
+        clip = Path(scratch.name) / "clip.gif"
+        command(["physics", "render", "--gait", "fig7", "--steps", "8", "--seconds", "10", "--out", str(clip)],
+                "fggrl physics render --gait fig7 --steps 8 --seconds 10 (a 10 s GIF, 480 x 320)")
 
 
 if __name__ == "__main__":

@@ -9,11 +9,13 @@ proportional band of its target (the servo's torque and speed limits, fggrl.phys
 the serial robot's move timeout. ``stand`` puts the robot directly in a state (the tuck / place / push
 of the real stand-up is not simulated).
 
-Falls are sensed as the robot senses them (``fall_criterion``, the spec's rule): the body's switches
-are touch sensors, latched (as the SSC-32's AL..DL inputs latch a closure), so a switch closed at any
-moment of an iteration is a fall (``switch``); after the settle, a body tilted past the spec's limit
-(``tilt``) or resting on the foot of a leg that should be lifted (``lifted_foot``: a foot's touch
-sensor) has fallen too. Each fall records the criterion that decided it, the first of these that holds.
+Falls are sensed as the robot senses them (``fall_criterion``, the spec's ``fall_rule``): the body's
+switches are touch sensors on the rollers of levers beneath the body, latched (as the SSC-32's AL..DL
+inputs latch a closure), so a switch closed at any moment of an iteration is a fall (``switch``, the
+only criterion of the paper's robot and of the rule ``switch``); under the rule ``sensors``, after the
+settle a body resting on the foot of a leg that should be lifted (``lifted_foot``: a foot's touch
+sensor) or tilted past the spec's limit (``tilt``) has fallen too. Each fall records the criterion that
+decided it, the first of these that holds.
 The settle ends early once the body has come to rest (turning slower than ``physics.rest_deg_s``, and
 not speeding up by that much within a servo frame, its centre moving and speeding up no more than its
 ends would at that rate, at two frames in a row); the simulated clock still counts the whole settle.
@@ -42,7 +44,7 @@ from fggrl.hardware.spec import JOINTS, Hardware
 from fggrl.model.geometry import Robot
 from fggrl.model.state import RETURN
 from fggrl.physics.mjcf import hip_height_m, joint_name, mjcf, switch_name
-from fggrl.physics.spec import Physics
+from fggrl.physics.spec import FallRule, Physics
 from fggrl.physics.variation import NOMINAL, Variation
 
 SERVO_FRAME_S = 0.020  # hobby servos take a new pulse every 20 ms (50 Hz): the target's update period
@@ -58,22 +60,24 @@ class FallCriterion(StrEnum):
     """What decided a fall, in the order the rule tries them."""
 
     SWITCH = "switch"  # a body switch closed (the paper's robot senses a fall so, section 7)
-    TILT = "tilt"  # after the settle: the body tilted past physics.tilt_limit_deg
     LIFTED_FOOT = "lifted_foot"  # after the settle: the body rests on the foot of a leg that should be lifted
+    TILT = "tilt"  # after the settle: the body tilted past physics.tilt_limit_deg
 
 
 def fall_criterion(switch_closed: bool, settled: bool, tilt_rad: float, tilt_limit_rad: float,
-                   feet_down, supporting) -> FallCriterion | None:
-    """The spec's fall rule: a body switch closed at any moment; after the settle, a tilt past the limit or a
-    foot down that should be lifted. The first criterion that holds, or None (the robot stands)."""
+                   feet_down, supporting, rule: FallRule = FallRule.SENSORS) -> FallCriterion | None:
+    """The fall rule: a body switch closed at any moment; with ``FallRule.SENSORS``, after the settle also a foot
+    down that should be lifted, or a tilt past the limit. The first criterion that holds, or None (it stands).
+    ``FallRule.SWITCH`` is the paper's robot's own sense (section 7: "when one of these switches is closed, the
+    robot is considered to fall down")."""
     if switch_closed:
         return FallCriterion.SWITCH
-    if not settled:
+    if not settled or rule is FallRule.SWITCH:
         return None
-    if tilt_rad > tilt_limit_rad:
-        return FallCriterion.TILT
     if set(feet_down) - set(supporting):
         return FallCriterion.LIFTED_FOOT
+    if tilt_rad > tilt_limit_rad:
+        return FallCriterion.TILT
     return None
 
 
@@ -120,10 +124,24 @@ class PhysicsRobot:
         self._frame = max(1, round(SERVO_FRAME_S / phys.timestep_s))
         self._angles: dict[tuple[int, Foot], np.ndarray] = {}
         self.deficient: tuple[int, ...] = ()
+        self.locked: dict[int, int] = {}  # leg -> the support position its foot is locked at (planted, dragged)
+        self.energy_j: float | None = None  # with a number: the servos' work is metered into it (fggrl.physics.gaits)
+        self.on_steps = None  # called with the number of steps after each run of them (fggrl.physics.render)
+        self._dof = np.array([[m.jnt_dofadr[m.joint(joint_name(n, j)).id] for j in JOINTS] for n in range(1, 7)]).ravel()
+        self._acts = self._act.ravel()
         self.time_s = 0.0
         self.latched: set[int] = set()  # switches closed since the iteration (or the stand) began
         self._body = m.body("body").id
         self._com = m.body_ipos[self._body].copy()
+        if any(variation.com_offset_m):  # the centre of mass as built (fggrl.physics.variation)
+            self._com = self._com + (*variation.com_offset_m, 0.0)
+            m.body_ipos[self._body] = self._com
+            m.body_sameframe[self._body] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE  # else ipos is skipped
+        force = np.full(len(phys.switches_m), phys.switch_force_n)
+        if variation.switch_force_scale:
+            force = force * np.array(variation.switch_force_scale[:len(force)])
+        self._switch_force = force  # each switch closes from its own operating force
+        self._latency = round(variation.latency_s / phys.timestep_s)  # steps before a commanded move starts
         self._offset = np.array(variation.servo_offset_rad)  # (leg, joint): the servo's zero is off by this
         self._play = np.zeros((6, 3))  # where each gear rests within its backlash now
         self._nominal = variation.nominal
@@ -142,14 +160,22 @@ class PhysicsRobot:
         return self._angles[key]
 
     def _held(self, leg: int, foot: Foot) -> Foot:
+        """Where ``leg``'s foot goes when commanded ``foot``: a deficient leg is held in the return position, a
+        locked one at its support position relative to the body (as ``benchmark faults --locked`` models it:
+        planted, dragged along, still bearing weight)."""
+        if leg in self.locked:
+            return ground_target(self.robot, self.hw, leg, self.locked[leg])
         return air_target(self.robot, self.hw, leg, RETURN) if leg in self.deficient else foot
 
     # ----- life cycle
 
-    def stand(self, legs, deficient=()) -> None:
+    def stand(self, legs, deficient=(), locked: Mapping[int, int] | None = None) -> None:
         """Put the robot at rest, level, in state ``legs``: supporting feet on the floor, the others lifted
-        (the lowest supporting foot just touching it: a randomised robot's legs are not the spec's)."""
+        (the lowest supporting foot just touching it: a randomised robot's legs are not the spec's); ``locked``
+        legs (leg -> support position) stay there whatever they are commanded."""
         self.deficient = tuple(deficient)
+        if locked is not None:
+            self.locked = dict(locked)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         _LAST_WARNING[0] = ""
@@ -168,19 +194,47 @@ class PhysicsRobot:
         self.time_s = 0.0
         self.latched = set()
 
+    def stand_up(self, legs, deficient=()) -> list[Pose]:
+        """The hardware spec's stand-up sequence (``[[stand_up]]``: tuck, place, push), simulated from wherever the
+        robot is, then the feet on state ``legs``; the pose after each (its switches: those closed during it).
+        The tuck lets the body down onto its switches; the serial robot's stand-up (fggrl.backends.serial)."""
+        from fggrl.hardware.poses import state_feet
+
+        self.deficient = tuple(deficient)
+        poses = []
+        for pose in self.hw.stand_up:
+            self.latched = set()
+            target = tuple(legs) if pose.state is None else pose.state
+            self.move(state_feet(self.robot, self.hw, target, pose.lift_cm), pose.ms / 1000, watch=False)
+            poses.append(self.judge())
+        self.latched = set()
+        self.move(state_feet(self.robot, self.hw, tuple(legs)), self.hw.moves.touchdown_ms / 1000, watch=False)
+        self.settle(self.phys.settle_s)
+        poses.append(self.judge(self.supporting(legs)))
+        self.latched = set()
+        return poses
+
     def _servo(self, leg: int, q: np.ndarray) -> np.ndarray:
         """Where the servos of ``leg`` put its joints when commanded ``q``: their offsets and backlash."""
         return q if self._nominal else q + self._offset[leg - 1] + self._play[leg - 1]
 
     def _draw_play(self) -> None:
+        """Where each servo stops now: anywhere within its backlash and within its deadband."""
         b = np.array(self.variation.backlash_rad)
+        db = np.array(self.variation.deadband_rad)
+        play = np.zeros((6, 3))
         if b.any():
-            self._play = self.rng.uniform(-b / 2, b / 2)
+            play = self.rng.uniform(-b / 2, b / 2)
+        if db.any():  # added to this draw, never to the last one (that would be a random walk)
+            play = play + self.rng.uniform(-db / 2, db / 2)
+        self._play = play
 
-    def move(self, feet: Mapping[int, Foot], seconds: float) -> bool:
+    def move(self, feet: Mapping[int, Foot], seconds: float, watch: bool = True) -> bool:
         """Ramp the joint targets of the legs in ``feet`` to their foot targets over ``seconds``, then wait
         until the servos are there (each joint within the servo's proportional band of its target), at most
-        the serial robot's move timeout. False if a body switch closed (the iteration stops: a fall)."""
+        the serial robot's move timeout. False if a body switch closed (the iteration stops: a fall); with
+        ``watch`` False the switches are latched but the move goes on (the stand-up, which lets the body
+        down onto them)."""
         d = self.data
         legs = [leg for leg in feet]
         acts = self._act[[leg - 1 for leg in legs]]
@@ -188,30 +242,32 @@ class PhysicsRobot:
         start = d.ctrl[acts].copy()
         goal = np.array([self._servo(leg, self.angles(leg, self._held(leg, feet[leg]))) for leg in legs])
         frames = max(1, round(seconds / (self._frame * self.phys.timestep_s)))
+        if self._latency and not self._step(self._latency) and watch:  # the command reaches the servos late
+            return False
         for k in range(1, frames + 1):
             d.ctrl[acts] = start + (goal - start) * (k / frames)
-            if not self._step(self._frame):
+            if not self._step(self._frame) and watch:
                 return False
         waited = 0.0
         while (np.abs(d.qpos[qadr] - goal) > self.phys.saturation_rad).any() and \
                 waited < self.hw.serial.move_timeout_ms / 1000:
-            if not self._step(self._frame):
+            if not self._step(self._frame) and watch:
                 return False
             waited += self._frame * self.phys.timestep_s
         return True
 
-    def settle(self, seconds: float) -> bool:
+    def settle(self, seconds: float, watch: bool = True) -> bool:
         """Hold every target for ``seconds`` (checked once per servo frame), or until the body is at rest: at two
         frames in a row turning slower than physics.rest_deg_s and not speeding up by as much within a frame (a
         rocking body at the end of its swing turns slowly but accelerates), and moving no faster than its ends
         would if it turned so (a body dropping level does not turn); the clock counts the whole settle.
-        False if a body switch closed."""
+        False if a body switch closed (with ``watch`` False it goes on: a clip of a fall)."""
         n = max(1, round(seconds / self.phys.timestep_s))
         rest, still = self.phys.rest_rad_s, 0
         reach = max(self.phys.body_size_m) / 2  # a point this far from the centre turns at rest * reach
         d = self.data
         for k in range(0, n, self._frame):
-            if not self._step(min(self._frame, n - k)):
+            if not self._step(min(self._frame, n - k)) and watch:
                 return False
             turning = max(np.abs(d.qvel[3:6]).max(), np.abs(d.qacc[3:6]).max() * SERVO_FRAME_S,
                           (np.abs(d.qvel[:3]).max() + np.abs(d.qacc[:3]).max() * SERVO_FRAME_S) / reach)
@@ -224,14 +280,23 @@ class PhysicsRobot:
     def _step(self, n: int) -> bool:
         """``n`` time steps; False if a body switch is closed after them (latched until the next iteration)."""
         m, d = self.model, self.data
-        mujoco.mj_step(m, d, n)
+        if self.energy_j is None:
+            mujoco.mj_step(m, d, n)
+        else:  # the servos' work, |torque x joint speed| dt, their torque net of the motor's back-EMF line
+            dt, acts, dof = m.opt.timestep, self._acts, self._dof
+            for _ in range(n):
+                mujoco.mj_step(m, d)
+                torque = d.actuator_force[acts] + d.qfrc_passive[dof]
+                self.energy_j += float(np.abs(torque * d.qvel[dof]).sum()) * dt
         self.time_s += n * m.opt.timestep
+        if self.on_steps is not None:
+            self.on_steps(n)
         bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         if bad or not np.isfinite(d.qpos).all():
             what = _LAST_WARNING[0] or ("NaN or Inf in the accelerations" if bad else "NaN in the positions")
             raise PhysicsDiverged(f"the physics diverged within t = {self.time_s:.3f} s ({what.rstrip('. ')}; "
                                   f"time step {m.opt.timestep * 1000:g} ms too large, or the spec's masses or gains?)")
-        closed = d.sensordata[self._switch] >= self.phys.switch_force_n
+        closed = d.sensordata[self._switch] >= self._switch_force
         if closed.any():
             self.latched.update(int(k) + 1 for k in np.flatnonzero(closed))
             return False
@@ -249,7 +314,7 @@ class PhysicsRobot:
         tilt = math.acos(max(-1.0, min(1.0, zz)))
         settled = supporting is not None
         by = fall_criterion(bool(self.latched), settled, tilt, self.phys.tilt_limit_rad, feet,
-                            supporting if settled else ())
+                            supporting if settled else (), self.phys.fall_rule)
         x, y, z = (float(v) / CM for v in d.qpos[:3])
         return Pose((round(x, 3), round(y, 3), round(z, 3)), round(math.degrees(tilt), 3), feet,
                     tuple(sorted(self.latched)), by, round(self.time_s, 6))
@@ -261,8 +326,9 @@ class PhysicsRobot:
         return self.judge(self.supporting(legs))
 
     def supporting(self, legs) -> tuple[int, ...]:
-        """Legs that stand in ``legs``: a support position, and not deficient."""
-        return tuple(i for i, s in enumerate(legs, start=1) if s != RETURN and i not in self.deficient)
+        """Legs that stand in ``legs``: a support position, and not deficient; a locked leg always."""
+        return tuple(i for i, s in enumerate(legs, start=1)
+                     if i in self.locked or (s != RETURN and i not in self.deficient))
 
     def perturb(self) -> None:
         """Move the body's centre of mass by a seeded draw of the spec's indefiniteness (none when it is 0);
