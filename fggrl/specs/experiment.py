@@ -11,7 +11,7 @@ from fggrl.specs.paths import named_by, spec_path
 from fggrl.specs.schema import Field, ListOf, load, show
 
 SUCCESS_KINDS = ("margin-above", "five-legged-stable")
-MAX_STEPS = 1_000_000  # an episode of the paper has 500 steps; a million take a few seconds on the compiled interpreter
+MAX_STEPS = 1_000_000  # an episode of the paper has 500 steps; a million take about 1.2 s on the compiled interpreter
 MAX_DEFICIENT = 1  # section 5: five-legged walking with one (rear) leg out of order
 NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")  # a log's file name holds it; a dotted key addresses an epoch by it
 _STEPS = dict(minimum=1, maximum=MAX_STEPS, why="the steps of an experiment are bounded")
