@@ -18,9 +18,13 @@ def pytest_configure(config):
     "compiling" line because it happened to run first on its worker."""
     if getattr(config.option, "numprocesses", None) and not hasattr(config, "workerinput"):
         from fggrl.episode import Setup
+        from fggrl.kernel.learner import warm_up
         from fggrl.kernel.run import load_compiled
+        from fggrl.runtime.models import compiled
 
-        load_compiled(Setup.load())
+        setup = Setup.load()
+        load_compiled(setup, compiled())
+        warm_up(setup)
 
 
 @pytest.fixture(scope="session")

@@ -30,20 +30,20 @@ def prepare() -> Path:
     return where
 
 
-def _marker(where: Path) -> Path:
+def _marker(where: Path, part: str) -> Path:
     # numba keys its cache by each source's modification time and size, so do we
     key = "-".join(f"{int(st.st_mtime)}-{st.st_size}" for st in (p.stat() for p in SOURCES))
-    return where / f"fggrl-kernel-{key}.ok"
+    return where / f"fggrl-{part}-{key}.ok"
 
 
-def is_warm(where: Path) -> bool:
-    """Whether this kernel's compiled code is already in the cache (so nothing will be compiled)."""
-    return _marker(where).exists()
+def is_warm(where: Path, part: str = "kernel") -> bool:
+    """Whether this part's compiled code (the interpreter's "kernel", the runtime's "rules") is in the cache."""
+    return _marker(where, part).exists()
 
 
-def mark_warm(where: Path) -> None:
+def mark_warm(where: Path, part: str = "kernel") -> None:
     try:
         where.mkdir(parents=True, exist_ok=True)
-        _marker(where).write_text("compiled\n")
+        _marker(where, part).write_text("compiled\n")
     except OSError:  # a read-only cache only costs a compile per run
         pass

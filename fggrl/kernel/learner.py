@@ -10,6 +10,7 @@ each rule of the paper has one production form. What the rules did comes back th
 
 from __future__ import annotations
 
+import sys
 from typing import Callable
 
 import numpy as np
@@ -36,10 +37,44 @@ def _layout(setup: Setup) -> KernelSetup:
     return kept[1]
 
 
+_WARM = False  # this process has the rules compiled (or loaded from the cache)
+
+
+def warm_up(setup: Setup) -> None:
+    """Compile (or load from the cache) every rule the runtime calls, on a throwaway episode, saying so in one
+    line when the cache is cold: the first ``fggrl run`` on a machine, or before test workers start."""
+    global _WARM
+    if _WARM:
+        return
+    _WARM = True
+    from fggrl.kernel import cache
+
+    where = cache.cache_dir()
+    cold = not cache.is_warm(where, "rules")
+    if cold:
+        sys.stderr.write(f"fggrl: compiling the rules for the event-driven runtime, once per machine (cached in "
+                         f"{where}) ...\n")
+        sys.stderr.flush()
+    lay = _layout(setup)
+    initial = int(lay.pi[k.I_INITIAL])
+    dry = Learner(setup, 0, lambda *a: None, lambda *a, **kw: None)
+    q, _ = dry.six_legged(initial, 1)
+    dry.slowdown(q)
+    dry.five_legged(q)
+    dry.end_of_iteration((initial, q), dry.reward_six(5.0, 1, 1))
+    dry.end_of_iteration(None, dry.reward_stood_five(5.0), reset=True)
+    dry.remove_transition(initial, q)
+    dry.fall_reward()
+    dry.n_memorized_states(True)
+    if cold:
+        cache.mark_warm(where, "rules")
+
+
 class Learner:
     """One episode's utility table and uniform stream, and the compiled rules over them."""
 
     def __init__(self, setup: Setup, seed, candidate: Callable | None = None, utility: Callable | None = None):
+        warm_up(setup)
         if not isinstance(seed, np.random.SeedSequence):
             seed = np.random.SeedSequence(seed)
         self.rng = np.random.Generator(np.random.PCG64(seed))
