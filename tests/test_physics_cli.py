@@ -233,8 +233,13 @@ def test_the_fall_rate_plot_names_its_50_percent_lines(tmp_path, monkeypatch):
 
     kept = []
     monkeypatch.setattr(fggrl.figures, "save_png", lambda fig, path, title, dpi: kept.append(fig))
+    import numpy as np
+
     rows = [Row(-1.0, 10, 10, 10), Row(0.0, 10, 10, 8), Row(1.0, 10, 10, 2), Row(2.0, 10, 10, 0)]
-    fall_rate_plot({"standing still": Comparison(40, rows, 2.0)}, tmp_path / "f.png")
+    margins = np.repeat([-1.0, 0.0, 1.0, 2.0], 10)  # the same trials, one sample each, for the fitted border
+    fell = np.concatenate([np.ones(10), np.arange(10) < 8, np.arange(10) < 2, np.zeros(10)]).astype(bool)[None, :]
+    comparison = Comparison(40, rows, 2.0, sample_margins=margins, fell_matrix=fell)
+    fall_rate_plot({"standing still": comparison}, tmp_path / "f.png")
     labels = [t.get_text() for t in kept[0].axes[0].get_legend().get_texts()]
-    cross = Comparison(40, rows, 2.0).crossing(0.5)["margin_cm"]
+    cross = comparison.crossing(0.5)["margin_cm"]
     assert "50 % fell" in labels and f"standing still: 50 % fell at {cross:.2f} cm" in labels, labels

@@ -30,6 +30,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Iterator
 
+from fggrl.batch import ENGINES
 from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
 from fggrl.errors import UsageError
@@ -38,7 +39,7 @@ from fggrl.rng import episode_seed
 from fggrl.signals import STOP_SIGNALS, Terminated, note_arrival
 
 EXECUTORS = ("local", "dask")
-ENGINES = ("compiled", "runtime")
+
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
 IN_FLIGHT = 4  # chunks submitted ahead per worker
 END_WAIT = 2.0  # seconds a stopped pool's worker has to end on SIGTERM before it is killed

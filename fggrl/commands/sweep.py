@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from fggrl import arguments as A
-from fggrl.batch.runner import ENGINES
+from fggrl.batch import ENGINES
 
 
 def add_parsers(sub) -> None:
