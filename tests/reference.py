@@ -17,7 +17,7 @@ from fggrl.episode import Setup, StepRecord
 from fggrl.kernel.rules import NotGood
 from fggrl.learning import INITIAL, eq3_weights, reward_eq1, reward_eq5, reward_stood_five
 from fggrl.model.geometry import EPS
-from fggrl.model.state import LEGS, decode, encode
+from fggrl.model.state import LEGS, decode
 from fggrl.model.stepping import landing_targets, retract
 from fggrl.model.tables import SuccessorSets, Tables, neighbourhood_violations
 from fggrl.rng import uniforms_for

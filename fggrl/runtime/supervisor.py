@@ -20,7 +20,8 @@ from fggrl.episode import Setup, StepRecord
 from fggrl.errors import MachineLivelock, MachineStuck
 from fggrl.kernel.learner import Learner, NotGood
 from fggrl.log import topics
-from fggrl.model.state import INITIAL_STATE, RETURN, decode, encode
+from fggrl.learning import INITIAL
+from fggrl.model.state import RETURN, decode
 from fggrl.model.stepping import touchdown_of
 from fggrl.runtime.leg import Leg
 from fggrl.runtime.machines import MachineSpec, build_machine
@@ -28,7 +29,6 @@ from fggrl.runtime.registry import Registry
 from fggrl.specs.experiment import Epoch
 from fggrl.specs.learning import FiveLeggedStart
 
-INITIAL = encode(INITIAL_STATE)
 SUPERVISOR = Registry("supervisor", "the robot: iteration cycle, speed command, five-legged cycle (sections 4-5)")
 
 
@@ -45,7 +45,7 @@ class StepContext:
     """What the supervisor's actions and guards pass to each other: the one place of an episode's state
     between two transitions (the model holds the specs, the table and the machines, nothing per step)."""
 
-    p: int = encode(INITIAL_STATE)  # P(n), the state the robot stands at
+    p: int = INITIAL  # P(n), the state the robot stands at
     five: bool = False  # the robot has fallen once: five-legged walking (section 5)
     v_cmd: int | None = None  # the commanded speed
     epoch: Epoch | None = None
