@@ -81,10 +81,13 @@ _HELD: dict = {}
 
 
 def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
-                  action_set: str = "good") -> list[StepRecord]:
+                  action_set: str = "good", learned: list | None = None) -> list[StepRecord]:
     """One FGGRL episode of ``setup``. ``held`` = s in 1..5: the deficient leg of the experiment is
     locked with its foot at support position s instead of lifted (only the geometry changes).
-    ``action_set``: "good" (the paper's FGGRL) or "legal" (the ablation of section 3.2, module doc)."""
+    ``action_set``: "good" (the paper's FGGRL) or "legal" (the ablation of section 3.2, module doc).
+    ``learned``: a list, to which the episode's utility table (fggrl.learning.UtilityTable, section
+    4.1) is appended; after the episode it holds what the episode learned (the final policy that
+    fggrl.agents.evaluation.frozen_walk evaluates)."""
     if action_set not in ACTION_SETS:
         raise ValueError(f"action set {action_set!r} (expected one of: {', '.join(ACTION_SETS)})")
     from fggrl.batch.engine import run_episode
@@ -99,7 +102,21 @@ def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
             tables = _HELD[key] = _HeldLegTables(setup.tables, key[1], held)
         setup = Setup(setup.robot, setup.learning, setup.experiment, dict(setup.paths))
         setup.__dict__["tables"] = tables  # Setup.tables is a cached property: this is its value
-    return run_episode(setup, seed, episode, selector=Selector if action_set == "good" else EveryLegalSuccessor)
+    selector = Selector if action_set == "good" else EveryLegalSuccessor
+    if learned is not None:
+        selector = _keeping_table(selector, learned)
+    return run_episode(setup, seed, episode, selector=selector)
+
+
+def _keeping_table(selector: type[Selector], learned: list) -> type[Selector]:
+    """``selector``, appending the utility table it is given to ``learned`` (the table the episode updates)."""
+
+    class Keeping(selector):
+        def __init__(self, tables, learning, table, *args, **kw):
+            super().__init__(tables, learning, table, *args, **kw)
+            learned.append(table)
+
+    return Keeping
 
 
 def task_setup(setup: Setup, speed: int, steps: int, deficient: int = 0) -> Setup:
@@ -118,4 +135,4 @@ def failing_leg_setup(setup: Setup, leg: int) -> Setup:
 
 
 def as_steps(records: list[StepRecord]) -> list[Step]:
-    return [Step(r.next, r.margin, r.falls, r.source == "reset") for r in records]
+    return [Step(r.next, r.margin, r.falls, r.source == "reset", r.legs == "six") for r in records]

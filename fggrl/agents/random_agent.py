@@ -13,10 +13,14 @@ class RandomAgent:
     name = "random"
 
     def __init__(self, seed):
+        from fggrl.agents.tabular import LegalActions
+
         self.rng = np.random.default_rng(seed)
+        self.frozen = False  # nothing to freeze: the policy is the uniform choice
+        self._legal = LegalActions()
 
     def act(self, info) -> int:
-        legal = np.flatnonzero(info["action_mask"])
+        legal = self._legal(info)
         return int(legal[self.rng.integers(len(legal))])
 
     def learn(self, info, action: int, reward: float, next_info, terminated: bool) -> int:

@@ -1,7 +1,7 @@
 """Tabular Q-learning and SARSA with masked epsilon-greedy action selection.
 
-The table is keyed by (state code, speed in use, failed attempts at the state: the environments'
-Markov state) and holds the actions tried there; an action not tried yet has the value ``initial``. Only actions the environment's ``action_mask`` marks are ever
+The table is keyed by (state code, speed in use, failed attempts at the state, whether the robot
+knows its deficient leg: the environments' Markov state) and holds the actions tried there; an action not tried yet has the value ``initial``. Only actions the environment's ``action_mask`` marks are ever
 chosen. Exploration falls linearly from ``epsilon`` to 0 over the first ``decay`` fraction of the
 budget. The same constants serve every seed and every task.
 """
@@ -31,14 +31,16 @@ class TabularAgent:
         self.rng = np.random.default_rng(seed)
         self.q: dict[tuple[int, int, int], dict[int, float]] = {}
         self.t = 0  # steps taken so far
+        self.frozen = False  # True: learn() updates nothing, act() is greedy (the final policy)
+        self._legal = LegalActions()
 
     @staticmethod
-    def key(info) -> tuple[int, int, int]:
-        return info["state"], info["speed_in_use"], info["attempt"]  # the Markov state (fggrl.gym.envs)
+    def key(info) -> tuple[int, int, int, bool]:
+        # the Markov state (fggrl.gym.envs): the prologue of five-leg6 pays Eq. (1) until the first fall
+        return info["state"], info["speed_in_use"], info["attempt"], info["deficient_known"]
 
-    @staticmethod
-    def legal(info) -> np.ndarray:
-        return np.flatnonzero(info["action_mask"])
+    def legal(self, info) -> np.ndarray:
+        return self._legal(info)
 
     def epsilon(self) -> float:
         return max(0.0, self.p.epsilon * (1.0 - self.t / max(1.0, self.p.decay * self.budget)))
@@ -59,12 +61,16 @@ class TabularAgent:
     def act(self, info) -> int:
         key = self.key(info)
         legal = self.legal(info)
+        if self.frozen:
+            return self.greedy(key, legal)[0]
         if self.rng.random() < self.epsilon():
             return int(legal[self.rng.integers(len(legal))])
         return self.greedy(key, legal)[0]
 
     def learn(self, info, action: int, reward: float, next_info, terminated: bool) -> int:
         """Update from one transition; returns the next action (SARSA's, or the behaviour's)."""
+        if self.frozen:
+            return self.act(next_info)
         self.t += 1
         key, nkey = self.key(info), self.key(next_info)
         nxt = self.act(next_info)
@@ -78,3 +84,22 @@ class TabularAgent:
         old = d.get(action, self.p.initial)
         d[action] = old + self.p.alpha * (reward + self.p.gamma * future - old)
         return nxt
+
+
+class LegalActions:
+    """The actions ``info["action_mask"]`` marks, as indices, kept per (state, speed in use): the mask of
+    an environment is a function of those two (fggrl.gym.envs), and finding them in 15,625 entries at
+    every step was half of an agent's time."""
+
+    def __init__(self, size: int = 4096):
+        self._cache: dict[tuple[int, int], np.ndarray] = {}
+        self._size = size
+
+    def __call__(self, info) -> np.ndarray:
+        key = (info["state"], info["speed_in_use"])
+        legal = self._cache.get(key)
+        if legal is None:
+            if len(self._cache) >= self._size:
+                self._cache.clear()
+            legal = self._cache[key] = np.flatnonzero(info["action_mask"])
+        return legal

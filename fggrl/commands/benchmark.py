@@ -9,11 +9,12 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("benchmark", help="agents against the exact optimum; fault tolerance of every leg")
     bsub = p.add_subparsers(dest="what", metavar="WHAT")
     bsub.required = True
-    a = bsub.add_parser("agents", help="FGGRL, Q-learning, SARSA, random (and masked PPO) over seeds and action sets, "
-                                       "regret to the optimum")
-    a.add_argument("--agents", type=A.names, default="fggrl,q-learning,sarsa,random",
-                   help="comma-separated: fggrl, q-learning, sarsa, random, ppo (ppo needs pip install "
-                        "'fggrl[agents]')")
+    a = bsub.add_parser("agents", help="FGGRL (literal and section-6 profile), Q-learning, SARSA, random (and masked "
+                                       "PPO) over seeds and action sets: regret to the optimum, final policies "
+                                       "evaluated apart, paired differences")
+    a.add_argument("--agents", type=A.names, default="fggrl,fggrl-section6,q-learning,sarsa,random",
+                   help="comma-separated: fggrl, fggrl-section6, q-learning, sarsa, random, ppo (ppo needs pip "
+                        "install 'fggrl[agents]')")
     a.add_argument("--action-sets", type=A.names, default="legal,good",
                    help="comma-separated: legal (every legal move), good (states good at the speed, section 3.2); "
                         "every agent runs under each (default both)")
@@ -26,7 +27,16 @@ def add_parsers(sub) -> None:
     a.add_argument("--seed", type=A.seed, default=0, help="run seed (default 0)")
     a.add_argument("--jobs", "-j", type=A.jobs, default=None, help="worker processes (default and most: every CPU)")
     a.add_argument("--learning", help="learning spec for FGGRL and the environments (default: specs/learning.toml)")
-    a.add_argument("--plot", metavar="PATH", help="write the margin curves against the optimum (PNG; default: no plot)")
+    a.add_argument("--eval-episodes", type=A.bounded(1, 1000), default=10,
+                   help="held-out episodes per run for the final policy, learning frozen (default 10, at most 1,000)")
+    a.add_argument("--eval-steps", type=A.bounded(10, 10_000), default=100,
+                   help="robot steps per evaluation episode (default 100, 10..10,000)")
+    a.add_argument("--ppo-steps", type=A.bounded(2048, 10_000_000), default=200_000,
+                   help="PPO's budget: environment steps over its copies (default 200000, 2048..10,000,000)")
+    a.add_argument("--ppo-head", default="auto",
+                   help="PPO's action head: auto (per-leg under legal, flat under good), per-leg (legal only), flat")
+    a.add_argument("--plot", metavar="PATH",
+                   help="write the learning curves: evaluation against environment steps (PNG; default: no plot)")
     a.add_argument("--json", action="store_true")
     a.set_defaults(func=run_agents)
     f = bsub.add_parser("faults", help="each leg lifted or locked: stable five-legged cycles, FGGRL, classic gaits")
@@ -67,8 +77,14 @@ def run_agents(args) -> int:
     learning = str(user_path(args.learning)) if args.learning else None
     if learning:
         load_learning(learning)  # a missing or malformed spec stops here, before any worker starts
+    from fggrl.agents.evaluation import Protocol
+    from fggrl.agents.ppo import HEADS
+
+    if args.ppo_head not in HEADS:
+        raise UsageError(f"--ppo-head {args.ppo_head!r}: expected one of {', '.join(HEADS)}")
     b = run_benchmark(args.agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, learning,
-                      args.action_sets)
+                      args.action_sets, Protocol(args.eval_episodes, args.eval_steps), True, args.ppo_steps,
+                      args.ppo_head)
     if out is not None:
         plot(b, out)
     print(json.dumps(b.to_json(), indent=2) if args.json else format_report(b))

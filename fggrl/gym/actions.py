@@ -94,3 +94,25 @@ def successor_grid(legs, v: int, rule: str) -> np.ndarray:
     """int64[N_ACTIONS]: the next-state code of every action from ``legs`` at v."""
     target, _ = _table(v, rule)
     return _grid([target[s] * int(w) for s, w in zip(legs, _STATE_PLACE)], np.add)
+
+
+# -- the per-leg head: one choice per leg (a MultiDiscrete([RADIX] * 6) action space)
+
+def pack(options) -> int:
+    """The integer action of six option indices k_1..k_6 (leg 1 the most significant digit)."""
+    a = 0
+    for k, p in zip(options, _PLACES):
+        a += int(k) * p
+    return a
+
+
+def leg_masks(legs, v: int, rule: str) -> np.ndarray:
+    """bool[LEGS, RADIX]: for each leg, the option indices that are moves of that leg from ``legs`` at v.
+
+    Under the legal action set the successors are the Cartesian product of the legs' options
+    (section 2), so these masks are exact: a choice allowed for every leg is a canonical legal action,
+    and every canonical legal action is such a choice (``canonical_mask`` is their outer product).
+    Under ``good`` they are not (a good successor set is no product), so the per-leg head serves
+    ``legal`` only (fggrl.gym.envs.PerLegActions)."""
+    _, count = _table(v, rule)
+    return np.arange(RADIX)[None, :] < count[np.asarray(legs)][:, None]

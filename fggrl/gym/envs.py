@@ -8,7 +8,12 @@ the stability margin of that state (section 2; section 5.1: judged at the end of
   of an experiment spec (Table 1: v = 1, 4, 2, 3 for 100 steps each) or one ``speed``. When the
   state is not good at the commanded speed the robot steps at v = 1 (section 4.3). Reward Eq. (1).
 - ``fggrl/FiveLegged-v0`` (section 5): leg ``deficient_leg`` never supports (the robot does not
-  know it); the speed is the five-legged speed of the learning spec (1). Reward Eq. (5).
+  know it); the speed is the five-legged speed of the learning spec (1). Reward Eq. (5). With
+  ``prologue=True`` every episode starts as epoch E of Table 1 does for FGGRL (section 6): the robot
+  does not know the leg failed and walks as on six legs until its first fall, paid Eq. (1) on the
+  six-legged margin, its observation showing no deficient leg; the first fall is failed attempt 1
+  of a five-legged step from P(n), and from then on it is paid Eq. (5) and shows the leg
+  (``info["deficient_known"]``). Stability is judged on five legs throughout: the leg never supports.
 
 A step to a state that is not stable is a fall (section 5, Step 3): the reward is Eq. (5)'s -1.5
 for a statically unstable state, the robot stands up at P(n) and tries again; after the spec's
@@ -133,6 +138,12 @@ class _Walk(gymnasium.Env):
     def _reward(self, q: int, v_used: int) -> float:
         raise NotImplementedError
 
+    def _reset_prologue(self) -> None:
+        pass
+
+    def _fell_once(self) -> None:
+        pass
+
     # -- Gymnasium API
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -144,6 +155,7 @@ class _Walk(gymnasium.Env):
         self._state = self._start_state(options.get("state"))
         self._steps = self._falls = self._attempts = self._refusals = 0
         self._started = True
+        self._reset_prologue()
         return self._observation(), self._info(fell=False, reset=False)
 
     def _start_state(self, start) -> int:
@@ -195,6 +207,7 @@ class _Walk(gymnasium.Env):
         else:  # section 5, Steps 3-6: stand up at P and retry; give up after the last attempt
             reward = reward_eq5(False, self.learning)
             self._falls += 1
+            self._fell_once()
             self._attempts += 1
             if self._attempts >= self.learning.attempts:
                 self._state, self._attempts, reset = INITIAL, 0, True
@@ -219,8 +232,8 @@ class _Walk(gymnasium.Env):
         return self._state
 
     def _observation(self) -> np.ndarray:
-        return np.array([*decode(self._state), self._commanded_speed(), self.deficient, self._attempts],
-                        dtype=np.int64)
+        return np.array([*decode(self._state), self._commanded_speed(),
+                         self.deficient if self._knows_deficient() else 0, self._attempts], dtype=np.int64)
 
     def _mask(self, p: int, v: int) -> tuple[np.ndarray, np.ndarray]:
         """The action mask from P at v and the actions it marks (kept for the states visited)."""
@@ -249,7 +262,11 @@ class _Walk(gymnasium.Env):
                 "attempt": int(self._attempts), "stepped": stepped, "tried": int(tried),
                 "supported": margin is not None, "margin": NO_MARGIN if margin is None else float(margin),
                 "fell": bool(fell), "reset": bool(reset), "refused": bool(refused), "falls": int(self._falls),
-                "steps": int(self._steps), "step_completed": stepped and ((not fell) or reset)}
+                "steps": int(self._steps), "step_completed": stepped and ((not fell) or reset),
+                "deficient_known": bool(self._knows_deficient())}
+
+    def _knows_deficient(self) -> bool:
+        return False
 
 
 class FreeGaitEnv(_Walk):
@@ -296,7 +313,7 @@ class FiveLeggedEnv(_Walk):
     """``fggrl/FiveLegged-v0``: a deficient leg, falls and stand-ups (section 5)."""
 
     env_id = "fggrl/FiveLegged-v0"
-    extra_options = ("deficient_leg",)
+    extra_options = ("deficient_leg", "prologue")
 
     def _configure(self, options) -> None:
         failing = [e for e in self.setup.experiment.epochs if e.deficient_legs]
@@ -306,6 +323,21 @@ class FiveLeggedEnv(_Walk):
         self.deficient = int(leg)
         self.default_steps = failing[0].steps if failing else 100
         self._margins = self.tables.margins_with_deficient((self.deficient,))[1]
+        prologue = options.get("prologue", False)
+        if not isinstance(prologue, (bool, np.bool_)):
+            raise ValueError(f"{self.env_id}: prologue={prologue!r} (expected True or False)")
+        self.prologue = bool(prologue)
+        self._six_margins = self.tables.margins_with_deficient(())[1]
+        self._known = not self.prologue
+
+    def _reset_prologue(self) -> None:
+        self._known = not self.prologue
+
+    def _fell_once(self) -> None:
+        self._known = True  # section 6, epoch E: the first fall tells the robot there is a stability problem
+
+    def _knows_deficient(self) -> bool:
+        return self._known
 
     def _commanded_speed(self) -> int:
         return self.learning.five_speed
@@ -314,4 +346,30 @@ class FiveLeggedEnv(_Walk):
         return self.learning.five_speed
 
     def _reward(self, q: int, v_used: int) -> float:
+        if not self._known:  # the prologue: paid as on six legs, Eq. (1) on the six-legged margin
+            v = self.learning.five_speed
+            return reward_eq1(self._six_margins[q], v, v, self.robot.nominal_margin_cm, self.learning.slowdown_reward)
         return reward_eq5(True, self.learning)
+
+
+class PerLegActions(gymnasium.ActionWrapper):
+    """The per-leg head: actions ``MultiDiscrete([RADIX] * 6)``, one option index per leg, with exact
+    per-leg masks (``action_masks()``: the six legs' masks concatenated, as sb3-contrib's MaskablePPO
+    takes them for a MultiDiscrete space). Exact only under ``mask="legal"``, where the successors are
+    the Cartesian product of the legs' options (fggrl.gym.actions.leg_masks); an environment with
+    ``mask="good"`` is refused."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        inner = env.unwrapped
+        if inner.mask_kind != "legal":
+            raise ValueError(f"{inner.env_id}: the per-leg head needs mask='legal' (under {inner.mask_kind!r} the "
+                             f"allowed moves are no product of per-leg choices)")
+        self.action_space = spaces.MultiDiscrete([A.RADIX] * LEGS)
+
+    def action(self, action) -> int:
+        return A.pack(action)
+
+    def action_masks(self) -> np.ndarray:
+        inner = self.env.unwrapped
+        return A.leg_masks(decode(inner.state), inner._speed_in_use(), inner.tables.rule).ravel()

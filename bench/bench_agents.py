@@ -1,0 +1,100 @@
+"""Speed of the benchmark's agents, and PPO's small tuning (docs/optimum.md).
+
+    .venv/bin/python bench/bench_agents.py [--steps N] [--ppo-steps N] [--ppo-tuning] [--default]
+
+- each agent's environment steps per second of training (CPU seconds of the training run alone, no
+  evaluation): one run per agent, action set and task, in this process, one after another; the
+  baseline in the same process is random under ``legal`` (the cheapest agent of the environments),
+  so each ratio says what an agent's learning costs on top of the environment;
+- ``--ppo-tuning``: PPO's small tuning. Each candidate of ``TUNING`` (n_steps, entropy coefficient,
+  learning rate) trains for ``--ppo-steps`` environment steps on six-v1 and five-leg6 under ``legal``
+  with tuning seeds (``TUNING_SEED``: never a seed of the table, whose runs use ``SeedSequence(0)``)
+  and is judged by its evaluation mean margin (fggrl.agents.evaluation, 10 episodes); the one the
+  table ships (fggrl.agents.ppo.PPO) is its best;
+- ``--default``: the default ``fggrl benchmark agents`` as a whole (target: < 30 minutes on 2 cores).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+
+TUNING_SEED = 2027
+TUNING = ({"n_steps": 256, "ent_coef": 0.01, "learning_rate": 3e-4},  # the shipped one
+          {"n_steps": 256, "ent_coef": 0.0, "learning_rate": 3e-4},
+          {"n_steps": 128, "ent_coef": 0.01, "learning_rate": 3e-4},
+          {"n_steps": 256, "ent_coef": 0.01, "learning_rate": 1e-3})
+
+
+def arg(name: str, default: int) -> int:
+    return int(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
+
+
+def rates(steps: int, ppo_steps: int) -> None:
+    from fggrl.agents.benchmark import AGENTS, run_one, tasks
+    from fggrl.episode import Setup
+
+    try:
+        import sb3_contrib  # noqa: F401
+        agents = AGENTS
+    except ImportError:
+        agents = tuple(a for a in AGENTS if a != "ppo")
+    seed = np.random.SeedSequence(0).spawn(1)[0]
+    out = {}
+    for t in tasks(Setup.load()):
+        for a in agents:
+            for s in ("legal", "good"):
+                r = run_one(a, t, steps, seed, action_set=s, ppo_steps=ppo_steps)
+                n = len(r.run) + sum(x.falls for x in r.run) - sum(x.reset for x in r.run)
+                if a == "ppo":
+                    n = ppo_steps
+                out[(a, s, t.name)] = n / r.train_cpu
+                print(f"{t.name:<10} {a:<15} {s:<5} {n:>8,} environment steps in {r.train_cpu:6.1f} s of CPU: "
+                      f"{out[(a, s, t.name)]:>7,.0f} steps/s", flush=True)
+        base = out[("random", "legal", t.name)]
+        for (a, s, name), v in out.items():
+            if name == t.name:
+                print(f"  {name} {a} ({s}): {v / base:.2f}x random (legal)")
+
+
+def ppo_tuning(budget: int) -> None:
+    from fggrl.agents.benchmark import run_one, tasks
+    from fggrl.agents.evaluation import Protocol, run_metrics
+    from fggrl.agents.ppo import PPO
+    from fggrl.episode import Setup
+
+    seed = np.random.SeedSequence(TUNING_SEED)
+    for cand in TUNING:
+        params = replace(PPO, **cand)
+        cells = []
+        for t in tasks(Setup.load()):
+            t0 = time.perf_counter()
+            r = run_one("ppo", t, 100, seed, action_set="legal", protocol=Protocol(), ppo_steps=budget,
+                        ppo_params=params)
+            m = run_metrics(r.evaluation)
+            cells.append(f"{t.name}: eval mean margin {m['mean_margin']:.2f} cm, share >= 7 cm "
+                         f"{m['share_at_least_7cm']:.2f}, falls/100 {m['falls_per_100']:.1f} "
+                         f"({time.perf_counter() - t0:.0f} s)")
+        print(f"{cand}: " + "; ".join(cells), flush=True)
+
+
+def main() -> None:
+    steps, ppo_steps = arg("--steps", 20_000), arg("--ppo-steps", 200_000)
+    if "--ppo-tuning" in sys.argv:
+        ppo_tuning(ppo_steps)
+        return
+    if "--default" in sys.argv:
+        from fggrl.agents.benchmark import DEFAULT_AGENTS, run_benchmark
+
+        t = time.perf_counter()
+        run_benchmark(DEFAULT_AGENTS, 10, 20000, 0, 2)
+        print(f"fggrl benchmark agents (defaults, 2 jobs): {time.perf_counter() - t:.0f} s (target < 1800 s)")
+        return
+    rates(steps, ppo_steps)
+
+
+if __name__ == "__main__":
+    main()
