@@ -117,9 +117,9 @@ def test_fggrl_adapter_walks_the_task_it_is_given():
 def test_benchmark_scores_every_agent_under_both_action_sets_and_plots(tmp_path, capsys):
     png = tmp_path / "agents.png"
     assert main(["benchmark", "agents", "--seeds", "3", "--steps", "200", "--jobs", "1", "--json",
-                 "--plot", str(png)]) == 0
+                 "--eval-episodes", "3", "--eval-steps", "20", "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
-    agents = ("fggrl", "q-learning", "sarsa", "random")
+    agents = ("fggrl", "fggrl-section6", "q-learning", "sarsa", "random")
     assert {(r["agent"], r["action_set"], r["task"]) for r in out["results"]} == {
         (a, s, t) for a in agents for s in ("legal", "good") for t in ("six-v1", "five-leg6")}
     optimum = {t["name"]: (t["optimum_min"], t["optimum_mean"]) for t in out["tasks"]}
@@ -127,13 +127,33 @@ def test_benchmark_scores_every_agent_under_both_action_sets_and_plots(tmp_path,
     row = {(r["agent"], r["action_set"], r["task"]): r for r in out["results"]}
     assert row[("fggrl", "good", "six-v1")]["falls_per_100"]["mean"] == 0  # free state generation (Theorem 1)
     assert row[("fggrl", "legal", "six-v1")]["falls_per_100"]["mean"] > 0  # the ablation of section 3.2 falls
+    assert row[("fggrl", "good", "six-v1")]["evaluation"]["falls_per_100"]["mean"] == 0  # frozen, still good states
     for r in out["results"]:
         assert r["budget"]["robot_steps"] == 200 and r["budget"]["env_steps"]["mean"] >= 200
-        for k in ("falls_per_100", "tail_return", "regret_mean"):
+        assert r["env_steps_per_second"] > 0 and r["paid_for"]
+        for k in ("falls_per_100", "tail_return", "regret_mean", "tail_share_at_least_7cm"):
             assert r[k]["method"] == "percentile bootstrap over seeds"
+        assert 0 <= r["tail_share_at_least_7cm"]["ci95"][0] <= r["tail_share_at_least_7cm"]["ci95"][1] <= 1
         assert r["falls_per_100"]["ci95"][0] >= 0 and 0 <= r["cycle_step"]["rate_ci95"][0] <= r["cycle_step"][
             "rate"] <= r["cycle_step"]["rate_ci95"][1] <= 1
-    assert "margins" in out["optimum_is_of"] and png.stat().st_size > 10_000
+        ev = r["evaluation"]
+        assert ev["section6"]["episodes"] == 3 * 3 and ev["section6"]["method"].startswith("Wilson")
+        assert 0 <= ev["section6"]["ci95"][0] <= ev["section6"]["share"] <= ev["section6"]["ci95"][1] <= 1
+        assert ev["mean_margin"]["ci95"][0] <= ev["mean_margin"]["mean"] <= ev["mean_margin"]["ci95"][1]
+        assert ("vs_random" in r) == (r["agent"] != "random") and ("vs_fggrl" in r) == (r["agent"] != "fggrl")
+        for d in (r.get("vs_random", {}) | r.get("vs_fggrl", {})).values():
+            assert d["method"].startswith("paired percentile bootstrap") and d["ci95"][0] <= d["ci95"][1]
+    # a difference is the mean of the per-seed differences: the row's mean minus the other's
+    q, rnd = row[("q-learning", "good", "six-v1")], row[("random", "good", "six-v1")]
+    assert q["vs_random"]["regret_mean"]["mean"] == pytest.approx(q["regret_mean"]["mean"] - rnd["regret_mean"]["mean"])
+    assert q["vs_random"]["eval_mean_margin"]["mean"] == pytest.approx(
+        q["evaluation"]["mean_margin"]["mean"] - rnd["evaluation"]["mean_margin"]["mean"])
+    assert out["evaluation"]["starts"]["six-v1"][0] == "[1 1 1 1 1 1]" and len(out["evaluation"]["starts"]["six-v1"]) == 3
+    curve = [c for c in out["curves"] if (c["agent"], c["action_set"], c["task"]) == ("sarsa", "good", "six-v1")]
+    assert len(curve) == 4 and [c["env_steps"] for c in curve] == sorted(c["env_steps"] for c in curve)
+    assert curve[-1]["mean_margin"]["mean"] == pytest.approx(q_eval := row[("sarsa", "good", "six-v1")][
+        "evaluation"]["mean_margin"]["mean"]) and q_eval > 0  # the curve ends at the final evaluation
+    assert "margins" in out["optimum_is_of"] and "prologue" in out["five_leg6"] and png.stat().st_size > 10_000
 
 
 def test_the_optimum_is_of_the_margins_and_the_return_optimum_is_reported_beside_it():
@@ -164,9 +184,9 @@ def test_agents_of_the_environments_choose_within_their_action_set(agent, task, 
         spies.append(MaskSpy(make(*a, **kw)))
         return spies[-1]
     monkeypatch.setattr(B, "make_env", spied)
-    good = run_one(agent, task, 300, np.random.SeedSequence(1), action_set="good")
+    good = run_one(agent, task, 300, np.random.SeedSequence(1), action_set="good").run
     assert spies[-1].unwrapped.mask_kind == "good" and len(good) == 300
-    legal = run_one(agent, task, 300, np.random.SeedSequence(1), action_set="legal")
+    legal = run_one(agent, task, 300, np.random.SeedSequence(1), action_set="legal").run
     assert spies[-1].unwrapped.mask_kind == "legal" and good != legal
 
 
@@ -188,7 +208,7 @@ def test_fggrl_under_legal_draws_among_every_legal_successor(tables):
 def test_benchmark_runs_are_reproducible():
     task = Task("five-leg6", 1, 6, 3.0, 6.75)
     for agent in ("q-learning", "fggrl"):
-        a, b, c = (run_one(agent, task, 150, np.random.SeedSequence(s)) for s in (5, 5, 6))
+        a, b, c = (run_one(agent, task, 150, np.random.SeedSequence(s)).run for s in (5, 5, 6))
         assert a == b != c
 
 
@@ -199,7 +219,9 @@ def test_ppo_without_its_extra_is_one_line(monkeypatch):
 
 
 @pytest.mark.parametrize("argv", [["--agents", "dqn"], ["--action-sets", "legal,best"], ["--action-sets", ""],
-                                  ["--action-sets", "good,good"]])
+                                  ["--action-sets", "good,good"], ["--ppo-head", "tree"], ["--ppo-steps", "100"],
+                                  ["--ppo-steps", "2e5"], ["--eval-episodes", "0"], ["--eval-steps", "5"],
+                                  ["--agents", "ppo", "--ppo-head", "per-leg", "--action-sets", "good"]])
 def test_unknown_agent_or_action_set_is_one_line(capsys, argv):
     assert main(["benchmark", "agents", *argv, "--seeds", "1", "--steps", "50"]) == 2
     assert capsys.readouterr().err.count("\n") == 1
@@ -237,3 +259,150 @@ def test_benchmark_takes_a_learning_spec(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["learning"] == str(spec)
     env = gymnasium.make("fggrl/FiveLegged-v0", learning=str(spec)).unwrapped
     assert env.learning.attempts == 1
+
+
+# -- final policies evaluated apart, paired differences, the per-leg head (fggrl.agents.evaluation, ppo)
+
+def test_section6_criterion_judges_the_last_ten_steps():
+    from fggrl.agents.metrics import section6_success
+
+    walk = [Step(1, 3.0, 0, False)] * 5 + [Step(2, 6.5, 0, False)] * 10
+    assert section6_success(walk, "margin-above", 10, 6.0) and not section6_success(walk, "margin-above", 11, 6.0)
+    assert not section6_success(walk[:-1] + [Step(2, 6.0, 0, False)], "margin-above", 10, 6.0)  # above, not at
+    assert not section6_success(walk[:-1] + [Step(2, 9.0, 1, False)], "margin-above", 10, 6.0)  # a fall
+    five = [Step(2, 2.0, 0, False)] * 10
+    assert section6_success(five, "five-legged") and not section6_success(five[:-1] + [Step(0, None, 3, True)],
+                                                                          "five-legged")
+    assert not section6_success(five[:9], "five-legged")
+
+
+def test_share_at_least_7cm_counts_eq1s_threshold_itself():
+    from fggrl.agents.metrics import share_at_least
+
+    assert share_at_least([7.0, 7.0 - 1e-12, 6.99, 12.0], 7.0) == 0.75
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-50, 50), st.floats(-5, 5)), min_size=2, max_size=15))
+def test_paired_differences_are_the_per_seed_differences_resampled(pairs):
+    from fggrl.agents.metrics import paired_bootstrap
+
+    base = [b for b, _ in pairs]
+    other = [b + d for b, d in pairs]  # each seed's run shares the seed's difficulty
+    m, lo, hi = paired_bootstrap(other, base)
+    diffs = [y - x for x, y in zip(base, other)]
+    assert m == pytest.approx(float(np.mean(diffs)), abs=1e-9)
+    assert min(diffs) - 1e-9 <= lo <= hi <= max(diffs) + 1e-9  # the seeds' spread of difficulty cancels
+    with pytest.raises(ValueError, match="as many runs"):
+        paired_bootstrap(other, base[:-1])
+
+
+def test_evaluation_starts_are_stated_stable_and_the_same_for_every_run(tables):
+    from fggrl.agents.evaluation import start_states
+    from fggrl.learning import INITIAL
+
+    six, five = start_states(tables, 1, 0, 10), start_states(tables, 1, 6, 10)
+    assert six == start_states(tables, 1, 0, 10) and six[0] == five[0] == INITIAL and len(set(six)) == 10
+    assert start_states(tables, 1, 0, 4) == six[:4]  # episode k's start does not depend on K
+    assert all(tables.is_good(q, 1) for q in six + five)
+    m5 = tables.margins_with_deficient((6,))[1]
+    assert all(m5[q] is not None and m5[q] >= 2.0 for q in five)
+
+
+def test_fggrl_frozen_walk_selects_from_the_learned_table_and_changes_nothing():
+    import copy
+
+    from fggrl.agents.evaluation import frozen_walk
+    from fggrl.learning import INITIAL
+    from fggrl.specs.paths import SPECS_DIR
+
+    setup = task_setup(Setup.load(learning=SPECS_DIR / "learning-section6.toml"), speed=1, steps=300)
+    learned = []
+    records = fggrl_episode(setup, np.random.SeedSequence(4), learned=learned)
+    table = learned[0]
+    assert table.out and records[-1].memorized_transitions == table.n_transitions  # the table the episode left
+    before = copy.deepcopy(table.out)
+    walk = frozen_walk(setup, table, np.random.SeedSequence(9), INITIAL, 120)
+    assert table.out == before and len(walk) == 120
+    assert all(setup.tables.is_good(s.state, 1) and s.falls == 0 for s in walk)  # good states: no fall
+    visited = {s.state for s in walk}
+    assert visited & set(table.out)  # it walks its memorized states
+    assert walk == frozen_walk(setup, table, np.random.SeedSequence(9), INITIAL, 120)
+
+
+def test_an_fggrl_run_of_n_steps_is_the_first_n_steps_of_a_longer_one():
+    """What the learning curve's FGGRL points rely on: the table after n steps is a run of n steps'."""
+    task = Task("five-leg6", 1, 6, 3.0, 6.75)
+    long, short = (run_one("fggrl", task, n, np.random.SeedSequence(3)).run for n in (400, 150))
+    assert short == long[:150]
+
+
+@pytest.mark.parametrize("agent", ["q-learning", "random"])
+def test_checkpoint_evaluations_change_no_training_draw_and_freeze_the_table(agent):
+    from fggrl.agents.evaluation import Protocol
+
+    task = Task("six-v1", 1, 0, 9.5, 13.25)
+    plain = run_one(agent, task, 400, np.random.SeedSequence(2), action_set="legal")
+    traced = run_one(agent, task, 400, np.random.SeedSequence(2), action_set="legal", protocol=Protocol(2, 30),
+                     curve=True)
+    assert plain.run == traced.run and len(traced.curve) == 4 and len(traced.evaluation) == 2
+    assert traced.curve[-1][1] == traced.evaluation and traced.curve[0][0] < traced.curve[-1][0]
+
+
+def test_a_frozen_tabular_agent_acts_greedily_and_learns_nothing():
+    env = gymnasium.make("fggrl/FiveLegged-v0", max_steps=300, prologue=True)
+    agent = TabularAgent(False, 3000, seed=0)  # a budget of 3000: exploration still on at step 300
+    run_masked(agent, env, 300, seed=0)
+    agent.frozen = True
+    q, t = {k: dict(v) for k, v in agent.q.items()}, agent.t
+    run_masked(agent, env, 100, seed=1)
+    assert agent.q == q and agent.t == t and agent.epsilon() > 0  # exploration was still on; frozen ignores it
+
+
+def test_the_per_leg_masks_are_exact_under_legal_and_their_product_is_the_mask():
+    """The per-leg head's masks (no torch needed): every choice they allow is a canonical legal action,
+    and every canonical legal action is such a choice, from every state at every speed."""
+    from fggrl.gym import actions as A
+    from fggrl.model.state import N_STATES
+
+    rng = np.random.default_rng(0)
+    for code in rng.choice(N_STATES, 300, replace=False):
+        legs = decode(int(code))
+        for v in (1, 2, 3, 4):
+            m = A.leg_masks(legs, v, "touchdown-then-retract")
+            product = np.ones((A.RADIX,) * 6, dtype=bool)
+            for i in range(6):
+                shape = [1] * 6
+                shape[i] = A.RADIX
+                product = product & m[i].reshape(shape)
+            assert np.array_equal(product.ravel(), A.canonical_mask(legs, v, "touchdown-then-retract"))
+            k = [int(rng.choice(np.flatnonzero(row))) for row in m]
+            assert A.option_indices(A.pack(k)) == tuple(k)
+
+
+def test_the_per_leg_head_steps_the_environment_and_is_refused_under_good():
+    from fggrl.gym.envs import PerLegActions
+
+    env = PerLegActions(gymnasium.make("fggrl/FreeGait-v0", speed=1, max_steps=50))
+    _, info = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        m = env.action_masks().reshape(6, 5)
+        k = [int(rng.choice(np.flatnonzero(row))) for row in m]
+        assert info["action_mask"][env.action(k)]  # a per-leg choice is a canonical legal move
+        _, _, _, _, info = env.step(np.array(k))
+    with pytest.raises(ValueError, match="per-leg head needs mask='legal'"):
+        PerLegActions(gymnasium.make("fggrl/FreeGait-v0", speed=1, mask="good"))
+
+
+def test_ppo_trains_on_a_tiny_budget_and_is_evaluated_deterministically():
+    pytest.importorskip("sb3_contrib", reason="PPO needs the agents extra (torch)")
+    from fggrl.agents.evaluation import Protocol
+
+    task = Task("five-leg6", 1, 6, 3.0, 6.75)
+    r = run_one("ppo", task, 100, np.random.SeedSequence(0), action_set="legal", protocol=Protocol(2, 20),
+                ppo_steps=2048)
+    assert r.run and len(r.evaluation) == 2 and r.curve[-1][0] >= 2048
+    again = run_one("ppo", task, 100, np.random.SeedSequence(0), action_set="legal", protocol=Protocol(2, 20),
+                    ppo_steps=2048)
+    assert again.evaluation == r.evaluation  # the deterministic policy, the same seeds

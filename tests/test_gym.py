@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import fggrl.gym
 from fggrl.gym import actions as A
-from fggrl.learning import INITIAL, reward_eq1
+from fggrl.learning import INITIAL, reward_eq1, reward_eq5
 from fggrl.model.state import SPEEDS, decode, encode
 from fggrl.model.stepping import LANDING_RULES, successors
 
@@ -298,3 +298,34 @@ def test_the_observation_is_markov_and_would_not_be_without_the_attempt_number(e
     back to P(n) (attempts left) or to [1 1 1 1 1 1] (the last attempt, section 5 Step 6)."""
     assert _transitions(env_id, kwargs, seed=0) == 0
     assert _transitions(env_id, kwargs, seed=0, drop_attempt=True) > 0
+
+
+def test_the_prologue_pays_eq1_until_the_first_fall_then_eq5_and_shows_the_leg():
+    """FiveLegged-v0 with prologue=True: epoch E as FGGRL walks it (section 6); the leg never supports."""
+    env = gymnasium.make("fggrl/FiveLegged-v0", prologue=True, mask="good")
+    u = env.unwrapped
+    six = u.tables.margins_with_deficient(())[1]
+    obs, info = env.reset(seed=0)
+    assert obs[7] == 0 and not info["deficient_known"]
+    for _ in range(2):
+        a = next(int(a) for a in np.flatnonzero(info["action_mask"])
+                 if u._margins[A.next_state(decode(u.state), 1, u.tables.rule, int(a))] is not None
+                 and u._margins[A.next_state(decode(u.state), 1, u.tables.rule, int(a))] >= 2)
+        obs, r, _, _, info = env.step(a)
+        assert not info["fell"] and info["margin"] == pytest.approx(u._margins[info["state"]])  # judged on five legs
+        assert r == pytest.approx(reward_eq1(six[info["state"]], 1, 1, u.robot.nominal_margin_cm,
+                                             u.learning.slowdown_reward)) and obs[7] == 0
+    p = u.state
+    obs, r, _, _, info = env.step(_falling_action(env, info))
+    assert info["fell"] and info["deficient_known"] and obs[7] == 6 and u.state == p and obs[8] == 1
+    a = next(int(a) for a in np.flatnonzero(info["action_mask"])
+             if (m := u._margins[A.next_state(decode(p), 1, u.tables.rule, int(a))]) is not None and m >= 2)
+    obs, r, _, _, info = env.step(a)
+    assert r == reward_eq5(True, u.learning) == 1.0
+    assert info["deficient_known"]
+    obs, info = env.reset()
+    assert obs[7] == 0 and not info["deficient_known"]  # every episode starts with the prologue
+    plain = gymnasium.make("fggrl/FiveLegged-v0")
+    assert plain.reset(seed=0)[1]["deficient_known"] and plain.unwrapped.prologue is False
+    with pytest.raises(ValueError, match="prologue='yes'"):
+        gymnasium.make("fggrl/FiveLegged-v0", prologue="yes")

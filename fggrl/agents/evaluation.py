@@ -13,7 +13,7 @@ steps each on the same task (fggrl.agents.benchmark), learning frozen:
   that starts the five-legged algorithm, Steps 2-6 of section 5.
 
 Starts (``start_states``): episode 0 from [1 1 1 1 1 1] (where every training run starts); episodes
-1..K-1 from states drawn once, without replacement, by ``START_SEED`` among the states the task can
+1..K-1 from the first states of one permutation by ``START_SEED`` among the states the task can
 start from (good at its speed on six legs, section 4.3, and stable on the task's legs), the same for
 every agent and run. Seeds: episode k of run i draws from the child ``(EVAL_KEY, k)`` of run i's
 seed, never used in training. The environment is deterministic, so a greedy policy from one start
@@ -61,7 +61,7 @@ def start_states(tables, speed: int, deficient: int, episodes: int) -> list[int]
     ok[INITIAL] = False
     pool = np.flatnonzero(ok)
     rng = np.random.default_rng(START_SEED)
-    drawn = rng.choice(pool, size=min(len(pool), max(0, episodes - 1)), replace=False)
+    drawn = rng.permutation(pool)[:max(0, episodes - 1)]  # a prefix: episode k's start does not depend on K
     return [INITIAL, *(int(x) for x in drawn)]
 
 
