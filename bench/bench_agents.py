@@ -1,6 +1,8 @@
 """Speed of the benchmark's agents, and PPO's small tuning (docs/optimum.md).
 
     .venv/bin/python bench/bench_agents.py [--steps N] [--ppo-steps N] [--ppo-tuning] [--default]
+    .venv/bin/python bench/bench_agents.py --plot-from MAIN.json PPO.json --out PNG
+    .venv/bin/python bench/bench_agents.py --memory [--steps N] [--seeds N]
 
 - each agent's environment steps per second of training (CPU seconds of the training run alone, no
   evaluation): one run per agent, action set and task, in this process, one after another; the
@@ -11,7 +13,12 @@
   with tuning seeds (``TUNING_SEED``: never a seed of the table, whose runs use ``SeedSequence(0)``)
   and is judged by its evaluation mean margin (fggrl.agents.evaluation, 10 episodes); the one the
   table ships (fggrl.agents.ppo.PPO) is its best;
-- ``--default``: the default ``fggrl benchmark agents`` as a whole (target: < 30 minutes on 2 cores).
+- ``--default``: the default ``fggrl benchmark agents`` as a whole (target: < 30 minutes on 2 cores);
+- ``--memory``: why the literal learner's curve is flat: FGGRL's memorized states and the sources of
+  its steps over the last 1,000 steps of six-v1 under ``good`` (fggrl.agents.fggrl_agent.memory_profile),
+  for the literal readings and the section-6 profile, ``--seeds`` seeds (default 10) of ``--steps``;
+- ``--plot-from``: one learning-curve figure from the ``--json`` outputs of several benchmarks (the
+  documented table's and PPO's, docs/optimum.md).
 """
 
 from __future__ import annotations
@@ -82,7 +89,28 @@ def ppo_tuning(budget: int) -> None:
 
 
 def main() -> None:
+    if "--plot-from" in sys.argv:
+        import json
+
+        from fggrl.agents.benchmark import plot_curves
+
+        i, j = sys.argv.index("--plot-from"), sys.argv.index("--out")
+        plot_curves([json.loads(open(f).read()) for f in sys.argv[i + 1:j]], sys.argv[j + 1])
+        return
     steps, ppo_steps = arg("--steps", 20_000), arg("--ppo-steps", 200_000)
+    if "--memory" in sys.argv:
+        from fggrl.agents.fggrl_agent import memory_profile, task_setup
+        from fggrl.episode import Setup
+        from fggrl.specs.paths import SPECS_DIR
+
+        seeds = np.random.SeedSequence(0).spawn(arg("--seeds", 10))
+        for name, spec in (("fggrl (literal)", None), ("fggrl-section6", SPECS_DIR / "learning-section6.toml")):
+            m = memory_profile(task_setup(Setup.load(learning=spec), 1, steps), seeds)
+            src = ", ".join(f"{k} {v:.1%}" for k, v in m["sources"].items())
+            print(f"{name}: over the last 1,000 of {steps:,} steps x {len(seeds)} seeds: "
+                  f"{m['memorized_states']:.1f} memorized states, {m['memorized_transitions']:.1f} transitions; "
+                  f"sources: {src}")
+        return
     if "--ppo-tuning" in sys.argv:
         ppo_tuning(ppo_steps)
         return

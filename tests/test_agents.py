@@ -406,3 +406,19 @@ def test_ppo_trains_on_a_tiny_budget_and_is_evaluated_deterministically():
     again = run_one("ppo", task, 100, np.random.SeedSequence(0), action_set="legal", protocol=Protocol(2, 20),
                     ppo_steps=2048)
     assert again.evaluation == r.evaluation  # the deterministic policy, the same seeds
+
+
+def test_the_literal_learner_keeps_a_dozen_states_and_mostly_generates_the_profile_recalls():
+    """Why the literal learner's curve is flat (docs/optimum.md): evaporation by 0.9 per iteration and
+    the removal of small utilities leave it a handful of states, so most of its steps are fresh draws
+    of free state generation; the section-6 profile's are mostly recalled."""
+    from fggrl.agents.fggrl_agent import memory_profile
+    from fggrl.specs.paths import SPECS_DIR
+
+    seeds = np.random.SeedSequence(0).spawn(2)
+    literal = memory_profile(task_setup(Setup.load(), 1, 3000), seeds)
+    profile = memory_profile(task_setup(Setup.load(learning=SPECS_DIR / "learning-section6.toml"), 1, 3000), seeds)
+    assert literal["steps"] == 2000 and literal["memorized_states"] < 30
+    assert literal["sources"]["fsg"] > 0.5 > profile["sources"]["fsg"]
+    assert profile["sources"]["memorized-transition"] > 0.5
+    assert sum(literal["sources"].values()) == pytest.approx(1.0)

@@ -564,43 +564,49 @@ def _start_seed() -> int:
 
 
 def plot(b: Benchmark, path) -> None:
+    """The learning curves of ``b`` (``plot_curves``)."""
+    plot_curves([b.to_json()], path)
+
+
+def plot_curves(outputs: list[dict], path) -> None:
     """The learning curves: each row's evaluation (mean margin, share at or above 7 cm) against the
-    environment steps of its training, mean over seeds; one column per task."""
+    environment steps of its training, mean over seeds; one column per task. ``outputs``: ``--json``
+    outputs of one or more benchmarks (PPO's runs beside the others'), drawn together."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    table = b.curve_table()
+    table = [c | {"seeds": o["seeds"]} for o in outputs for c in o["curves"]]
+    task_list = outputs[0]["tasks"]
+    rows = list(dict.fromkeys((c["agent"], c["action_set"], c["seeds"]) for c in table))
     metrics = (("mean_margin", "evaluation mean margin (cm)"), ("share_at_least_7cm", "evaluation share >= 7 cm"))
-    fig, axes = plt.subplots(len(metrics), len(b.tasks), figsize=(6.5 * len(b.tasks), 4 * len(metrics)),
+    fig, axes = plt.subplots(len(metrics), len(task_list), figsize=(6.5 * len(task_list), 4 * len(metrics)),
                              squeeze=False)
     colours = {a: f"C{i}" for i, a in enumerate(AGENTS)}
-    for j, t in enumerate(b.tasks):
+    for j, t in enumerate(task_list):
         for i, (metric, label) in enumerate(metrics):
             ax = axes[i][j]
-            for a in b.agents:
-                for aset in b.action_sets:
-                    pts = [r for r in table if (r["agent"], r["action_set"], r["task"]) == (a, aset, t.name)]
-                    if not pts:
-                        continue
-                    x = [r["env_steps"] for r in pts]
-                    y = [r[metric]["mean"] for r in pts]
-                    ax.plot(x, y, marker="o", ms=3, color=colours[a], ls="-" if aset == "good" else "--",
-                            label=f"{a} ({aset})")
+            for a, aset, n in rows:
+                pts = [c for c in table if (c["agent"], c["action_set"], c["seeds"], c["task"]) == (a, aset, n,
+                                                                                                    t["name"])]
+                if pts:
+                    ax.plot([c["env_steps"] for c in pts], [c[metric]["mean"] for c in pts], marker="o", ms=3,
+                            color=colours[a], ls="-" if aset == "good" else "--", label=f"{a} ({aset}, {n} seeds)")
             if metric == "mean_margin":
-                ax.axhline(t.optimum_mean, color="k", ls="--", lw=1, label="optimum (mean margin)")
-                ax.axhline(t.optimum_min, color="k", ls=":", lw=1, label="optimum (min margin)")
+                ax.axhline(t["optimum_mean"], color="k", ls="--", lw=1, label="optimum (mean margin)")
+                ax.axhline(t["optimum_min"], color="k", ls=":", lw=1, label="optimum (min margin)")
             ax.set_xscale("log")
-            ax.set_title(f"{t.name}: {label}, mean of {b.seeds} seeds", fontsize=10)
+            ax.set_title(f"{t['name']}: {label}", fontsize=10)
             ax.set_xlabel("environment steps of training (log)")
             ax.set_ylabel(label)
     from fggrl.figures import save_png
 
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 6), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.08, 1, 0.95))
-    p = b.protocol
-    save_png(fig, path, f"learning curves: final policies evaluated apart ({p.episodes if p else 0} episodes x "
-                        f"{p.steps if p else 0} steps, learning frozen) at checkpoints of training", dpi=110)
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.13, 1, 0.95))
+    ev = outputs[0]["evaluation"] or {}
+    save_png(fig, path, f"learning curves: final policies evaluated apart ({ev.get('episodes')} episodes x "
+                        f"{ev.get('steps')} steps, learning frozen) at checkpoints of training; mean over seeds",
+             dpi=110)
     plt.close(fig)

@@ -136,3 +136,22 @@ def failing_leg_setup(setup: Setup, leg: int) -> Setup:
 
 def as_steps(records: list[StepRecord]) -> list[Step]:
     return [Step(r.next, r.margin, r.falls, r.source == "reset", r.legs == "six") for r in records]
+
+
+def memory_profile(setup: Setup, seeds, action_set: str = "good", last: int = 1000) -> dict:
+    """What FGGRL holds and where its steps come from, over the last ``last`` steps of one episode of
+    ``setup`` per seed: memorized states and transitions (means over those steps) and the share of
+    each source of the next state (``fggrl.episode.SOURCES``). Why the literal learner's learning
+    curve is flat (docs/optimum.md)."""
+    from fggrl.episode import SOURCES
+
+    states, transitions, counts, n = [], [], dict.fromkeys(SOURCES, 0), 0
+    for seed in seeds:
+        tail = fggrl_episode(setup, seed, action_set=action_set)[-last:]
+        states += [r.memorized_states for r in tail]
+        transitions += [r.memorized_transitions for r in tail]
+        for r in tail:
+            counts[r.source] += 1
+        n += len(tail)
+    return {"steps": n, "memorized_states": float(np.mean(states)), "memorized_transitions": float(np.mean(transitions)),
+            "sources": {k: v / n for k, v in counts.items()}}
