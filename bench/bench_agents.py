@@ -30,10 +30,10 @@ from dataclasses import replace
 import numpy as np
 
 TUNING_SEED = 2027
-TUNING = ({"n_steps": 256, "ent_coef": 0.01, "learning_rate": 3e-4},  # the shipped one
-          {"n_steps": 256, "ent_coef": 0.0, "learning_rate": 3e-4},
-          {"n_steps": 128, "ent_coef": 0.01, "learning_rate": 3e-4},
-          {"n_steps": 256, "ent_coef": 0.01, "learning_rate": 1e-3})
+TUNING = ({"n_steps": 64, "ent_coef": 0.01, "learning_rate": 3e-4},  # the shipped one (32 copies)
+          {"n_steps": 64, "ent_coef": 0.0, "learning_rate": 3e-4},
+          {"n_steps": 32, "ent_coef": 0.01, "learning_rate": 3e-4},
+          {"n_steps": 64, "ent_coef": 0.01, "learning_rate": 1e-3})
 
 
 def arg(name: str, default: int) -> int:
