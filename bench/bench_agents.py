@@ -10,9 +10,9 @@
   so each ratio says what an agent's learning costs on top of the environment;
 - ``--ppo-tuning``: PPO's small tuning. Each candidate of ``TUNING`` (n_steps, entropy coefficient,
   learning rate) trains for ``--ppo-steps`` environment steps on six-v1 and five-leg6 under ``legal``
-  with tuning seeds (``TUNING_SEED``: never a seed of the table, whose runs use ``SeedSequence(0)``)
-  and is judged by its evaluation mean margin (fggrl.agents.evaluation, 10 episodes); the one the
-  table ships (fggrl.agents.ppo.PPO) is its best;
+  with a tuning seed (``TUNING_SEED``: never a seed of the table, whose runs use ``SeedSequence(0)``)
+  and is judged by its evaluation (fggrl.agents.evaluation, 10 episodes): the return it is paid for,
+  beside the margins and falls;
 - ``--default``: the default ``fggrl benchmark agents`` as a whole (target: < 30 minutes on 2 cores);
 - ``--memory``: why the literal learner's curve is flat: FGGRL's memorized states and the sources of
   its steps over the last 1,000 steps of six-v1 under ``good`` (fggrl.agents.fggrl_agent.memory_profile),
@@ -82,8 +82,8 @@ def ppo_tuning(budget: int) -> None:
             r = run_one("ppo", t, 100, seed, action_set="legal", protocol=Protocol(), ppo_steps=budget,
                         ppo_params=params)
             m = run_metrics(r.evaluation)
-            cells.append(f"{t.name}: eval mean margin {m['mean_margin']:.2f} cm, share >= 7 cm "
-                         f"{m['share_at_least_7cm']:.2f}, falls/100 {m['falls_per_100']:.1f} "
+            cells.append(f"{t.name}: eval return {m['return']:.3f}/step, mean margin {m['mean_margin']:.2f} cm, "
+                         f"share >= 7 cm {m['share_at_least_7cm']:.2f}, falls/100 {m['falls_per_100']:.1f} "
                          f"({time.perf_counter() - t0:.0f} s)")
         print(f"{cand}: " + "; ".join(cells), flush=True)
 

@@ -6,7 +6,7 @@
 - vector environments (gymnasium.make_vec, sync and async) of 1, 4 and 8 copies: environment steps
   per second against one environment stepped by hand, the same random masked choices, in this run;
 - the exact optimum for each speed and objective (target: < 10 s each);
-- with --agents, the default agent benchmark (`fggrl benchmark agents`, target: < 10 min on 2 cores).
+- with --agents, the default agent benchmark (`fggrl benchmark agents`, target: < 30 min on 2 cores).
 Medians of repeats; the baseline, measured in the same process, is 10,000 random draws among 80
 legal actions alone (what the simplest agent loop pays), so the ratio says what the environment adds.
 """
@@ -136,11 +136,12 @@ def main() -> None:
         t = timed(lambda: best_cycle(gait_graph(tables, 1, leg, space="model"), "min-margin"))
         print(f"optimum v=1 leg {leg} lifted min-margin {t:.3f} s")
     if "--agents" in sys.argv:
-        from fggrl.agents.benchmark import run_benchmark
+        from fggrl.agents.benchmark import DEFAULT_AGENTS, run_benchmark
 
         t = time.perf_counter()
-        run_benchmark(("fggrl", "q-learning", "sarsa", "random"), 10, 20000, 0, 2)  # both action sets
-        print(f"fggrl benchmark agents (defaults, 2 jobs): {time.perf_counter() - t:.1f} s (target < 600 s)")
+        run_benchmark(DEFAULT_AGENTS, 10, 20000, 0, 2)  # both action sets, evaluation and learning curves
+        print(f"fggrl benchmark agents (defaults, 2 jobs): {time.perf_counter() - t:.1f} s (target < 1800 s; "
+              "each agent's steps per second: bench/bench_agents.py)")
 
 
 if __name__ == "__main__":
