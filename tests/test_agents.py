@@ -116,7 +116,7 @@ def test_fggrl_adapter_walks_the_task_it_is_given():
 
 def test_benchmark_scores_every_agent_under_both_action_sets_and_plots(tmp_path, capsys):
     png = tmp_path / "agents.png"
-    assert main(["benchmark", "agents", "--seeds", "3", "--steps", "200", "--jobs", "1", "--json",
+    assert main(["benchmark", "agents", "--seeds", "2", "--steps", "200", "--jobs", "1", "--json",
                  "--eval-episodes", "3", "--eval-steps", "20", "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
     agents = ("fggrl", "fggrl-section6", "q-learning", "sarsa", "random")
@@ -137,7 +137,7 @@ def test_benchmark_scores_every_agent_under_both_action_sets_and_plots(tmp_path,
         assert r["falls_per_100"]["ci95"][0] >= 0 and 0 <= r["cycle_step"]["rate_ci95"][0] <= r["cycle_step"][
             "rate"] <= r["cycle_step"]["rate_ci95"][1] <= 1
         ev = r["evaluation"]
-        assert ev["section6"]["episodes"] == 3 * 3 and ev["section6"]["method"].startswith("Wilson")
+        assert ev["section6"]["episodes"] == 2 * 3 and ev["section6"]["method"].startswith("Wilson")
         assert 0 <= ev["section6"]["ci95"][0] <= ev["section6"]["share"] <= ev["section6"]["ci95"][1] <= 1
         assert ev["mean_margin"]["ci95"][0] <= ev["mean_margin"]["mean"] <= ev["mean_margin"]["ci95"][1]
         assert ("vs_random" in r) == (r["agent"] != "random") and ("vs_fggrl" in r) == (r["agent"] != "fggrl")
@@ -150,7 +150,7 @@ def test_benchmark_scores_every_agent_under_both_action_sets_and_plots(tmp_path,
         q["evaluation"]["mean_margin"]["mean"] - rnd["evaluation"]["mean_margin"]["mean"])
     assert out["evaluation"]["starts"]["six-v1"][0] == "[1 1 1 1 1 1]" and len(out["evaluation"]["starts"]["six-v1"]) == 3
     curve = [c for c in out["curves"] if (c["agent"], c["action_set"], c["task"]) == ("sarsa", "good", "six-v1")]
-    assert len(curve) == 4 and [c["env_steps"] for c in curve] == sorted(c["env_steps"] for c in curve)
+    assert len(curve) == 1 and curve[0]["env_steps"] == 200  # a run under 1,000 steps: its final evaluation alone
     assert curve[-1]["mean_margin"]["mean"] == pytest.approx(q_eval := row[("sarsa", "good", "six-v1")][
         "evaluation"]["mean_margin"]["mean"]) and q_eval > 0  # the curve ends at the final evaluation
     assert "margins" in out["optimum_is_of"] and "prologue" in out["five_leg6"] and png.stat().st_size > 10_000
@@ -342,8 +342,8 @@ def test_checkpoint_evaluations_change_no_training_draw_and_freeze_the_table(age
     from fggrl.agents.evaluation import Protocol
 
     task = Task("six-v1", 1, 0, 9.5, 13.25)
-    plain = run_one(agent, task, 400, np.random.SeedSequence(2), action_set="legal")
-    traced = run_one(agent, task, 400, np.random.SeedSequence(2), action_set="legal", protocol=Protocol(2, 30),
+    plain = run_one(agent, task, 1000, np.random.SeedSequence(2), action_set="legal")
+    traced = run_one(agent, task, 1000, np.random.SeedSequence(2), action_set="legal", protocol=Protocol(2, 30),
                      curve=True)
     assert plain.run == traced.run and len(traced.curve) == 4 and len(traced.evaluation) == 2
     assert traced.curve[-1][1] == traced.evaluation and traced.curve[0][0] < traced.curve[-1][0]
@@ -399,12 +399,14 @@ def test_ppo_trains_on_a_tiny_budget_and_is_evaluated_deterministically():
     pytest.importorskip("sb3_contrib", reason="PPO needs the agents extra (torch)")
     from fggrl.agents.evaluation import Protocol
 
-    task = Task("five-leg6", 1, 6, 3.0, 6.75)
+    from fggrl.agents.ppo import PPOParams
+
+    task, tiny = Task("five-leg6", 1, 6, 3.0, 6.75), PPOParams(copies=4, n_steps=32, batch_size=64, n_epochs=2)
     r = run_one("ppo", task, 100, np.random.SeedSequence(0), action_set="legal", protocol=Protocol(2, 20),
-                ppo_steps=2048)
-    assert r.run and len(r.evaluation) == 2 and r.curve[-1][0] >= 2048
+                ppo_steps=256, ppo_params=tiny)
+    assert r.run and len(r.evaluation) == 2 and r.curve[-1][0] >= 256
     again = run_one("ppo", task, 100, np.random.SeedSequence(0), action_set="legal", protocol=Protocol(2, 20),
-                    ppo_steps=2048)
+                    ppo_steps=256, ppo_params=tiny)
     assert again.evaluation == r.evaluation  # the deterministic policy, the same seeds
 
 

@@ -39,6 +39,7 @@ AGENTS = ("fggrl", "fggrl-section6", "q-learning", "sarsa", "random", "ppo")
 DEFAULT_AGENTS = ("fggrl", "fggrl-section6", "q-learning", "sarsa", "random")
 FGGRL_AGENTS = {"fggrl": None, "fggrl-section6": "learning-section6.toml"}  # agent: its learning spec in specs/
 CURVE_FRACTIONS = (0.1, 0.25, 0.5)  # checkpoints of the learning curves, besides the end of training
+CURVE_MIN_STEPS = 1000  # a shorter run's curve is its final evaluation alone
 TASKS = {"six-v1": (1, 0), "five-leg6": (1, 6)}  # name: (speed, deficient leg)
 BUDGETS = {  # what each agent is given, beside the same robot steps for all (docs/optimum.md)
     "fggrl": "the paper's learner, the literal readings (specs/learning.toml); learns within the run",
@@ -188,6 +189,8 @@ class RunResult:
 
 def curve_points(steps: int) -> list[int]:
     """The checkpoints (robot steps) of a run's learning curve, the end of training excluded."""
+    if steps < CURVE_MIN_STEPS:
+        return []
     return sorted({max(1, round(f * steps)) for f in CURVE_FRACTIONS} - {steps})
 
 

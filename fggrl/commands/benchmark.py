@@ -29,8 +29,8 @@ def add_parsers(sub) -> None:
     a.add_argument("--learning", help="learning spec for FGGRL and the environments (default: specs/learning.toml)")
     a.add_argument("--eval-episodes", type=A.bounded(1, 1000), default=10,
                    help="held-out episodes per run for the final policy, learning frozen (default 10, at most 1,000)")
-    a.add_argument("--eval-steps", type=A.bounded(10, 10_000), default=100,
-                   help="robot steps per evaluation episode (default 100, 10..10,000)")
+    a.add_argument("--eval-steps", type=A.bounded(10, 10_000), default=None,
+                   help="robot steps per evaluation episode (default 100, or --steps if fewer; 10..10,000)")
     a.add_argument("--ppo-steps", type=A.bounded(2048, 10_000_000), default=200_000,
                    help="PPO's budget: environment steps over its copies (default 200000, 2048..10,000,000)")
     a.add_argument("--ppo-head", default="auto",
@@ -83,7 +83,8 @@ def run_agents(args) -> int:
     if args.ppo_head not in HEADS:
         raise UsageError(f"--ppo-head {args.ppo_head!r}: expected one of {', '.join(HEADS)}")
     b = run_benchmark(args.agents, args.seeds, args.steps, args.seed, _jobs(args.jobs), args.tail, learning,
-                      args.action_sets, Protocol(args.eval_episodes, args.eval_steps), True, args.ppo_steps,
+                      args.action_sets, Protocol(args.eval_episodes, args.eval_steps or max(10, min(100, args.steps))),
+                      True, args.ppo_steps,
                       args.ppo_head)
     if out is not None:
         plot(b, out)
