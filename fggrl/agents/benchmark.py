@@ -213,7 +213,7 @@ def run_one(agent: str, task: Task, steps: int, seed_seq, learning=None, action_
     from fggrl.agents import evaluation as E
     from fggrl.episode import Setup
 
-    env_setup = Setup.load(learning=learning)
+    env_setup = _loaded(learning)
     stood, prologue = stood_reward(TASKS[task.name], env_setup), prologue_reward(task, env_setup)
     judge = (stood, env_setup.learning.give_up_reward, prologue, env_setup.robot.nominal_margin_cm,
              criterion(task, env_setup))
@@ -224,7 +224,7 @@ def run_one(agent: str, task: Task, steps: int, seed_seq, learning=None, action_
     if agent in FGGRL_AGENTS:
         from fggrl.agents.fggrl_agent import as_steps, fggrl_episode, task_setup
 
-        base = Setup.load(learning=_fggrl_learning(agent, learning))
+        base = _loaded(_fggrl_learning(agent, learning))
 
         def trained(n):
             setup = task_setup(base, task.speed, n, task.deficient)
@@ -248,10 +248,13 @@ def run_one(agent: str, task: Task, steps: int, seed_seq, learning=None, action_
         return result
 
     evaluating = [0.0]  # CPU seconds spent evaluating at checkpoints, taken off the training time
+    eval_env: list = []  # made once per run
 
     def evaluate_env(policy):
         t0 = time.process_time()
-        env = make_env(task, protocol.steps, learning, action_set)
+        if not eval_env:
+            eval_env.append(make_env(task, protocol.steps, learning, action_set))
+        env = eval_env[0]
         saved = getattr(policy, "rng", None)
         try:
             out = []
@@ -264,7 +267,6 @@ def run_one(agent: str, task: Task, steps: int, seed_seq, learning=None, action_
         finally:
             if saved is not None:
                 policy.rng = saved
-            env.close()
             evaluating[0] += time.process_time() - t0
 
     if agent == "ppo":
@@ -284,6 +286,8 @@ def run_one(agent: str, task: Task, steps: int, seed_seq, learning=None, action_
         result = RunResult(run, evaluate_env(policy) if protocol else [], curve_at, train_cpu)
         if protocol:
             result.curve.append((done, result.evaluation))
+        for e in eval_env:
+            e.close()
         return result
 
     env = make_env(task, steps, learning, action_set)
@@ -313,6 +317,21 @@ def run_one(agent: str, task: Task, steps: int, seed_seq, learning=None, action_
         return result
     finally:
         env.close()
+        for e in eval_env:
+            e.close()
+
+
+_LOADED: dict = {}
+
+
+def _loaded(learning):
+    """``Setup.load(learning=learning)``, once per process (a benchmark loads the same specs for every run)."""
+    from fggrl.episode import Setup
+
+    key = None if learning is None else str(learning)
+    if key not in _LOADED:
+        _LOADED[key] = Setup.load(learning=learning)
+    return _LOADED[key]
 
 
 def _env_steps(run: list[Step]) -> int:
@@ -326,7 +345,7 @@ def _job(args) -> tuple:
 
     result = run_one(agent, task, steps, seed_seq, learning, action_set, protocol, curve, ppo_steps, ppo_head)
     cpu = result.train_cpu
-    setup = Setup.load(learning=learning)
+    setup = _loaded(learning)
     s = score(result.run, task.optimum_min, task.optimum_mean, tail, stood_reward(TASKS[task.name], setup),
               setup.learning.give_up_reward, setup.robot.nominal_margin_cm, prologue_reward(task, setup))
     if agent == "ppo":  # its budget is environment steps over all its copies, not copy 0's
