@@ -591,8 +591,9 @@ def plot(b: Benchmark, path) -> None:
 
 
 def plot_curves(outputs: list[dict], path) -> None:
-    """The learning curves: each row's evaluation (mean margin, share at or above 7 cm) against the
-    environment steps of its training, mean over seeds; one column per task. ``outputs``: ``--json``
+    """The learning curves: each row's evaluation (mean margin, share at or above 7 cm, share of episodes
+    meeting section 6's criterion) against the environment steps of its training, mean over seeds; one
+    column per task. ``outputs``: ``--json``
     outputs of one or more benchmarks (PPO's runs beside the others'), drawn together."""
     import matplotlib
 
@@ -602,8 +603,9 @@ def plot_curves(outputs: list[dict], path) -> None:
     table = [c | {"seeds": o["seeds"]} for o in outputs for c in o["curves"]]
     task_list = outputs[0]["tasks"]
     rows = list(dict.fromkeys((c["agent"], c["action_set"], c["seeds"]) for c in table))
-    metrics = (("mean_margin", "evaluation mean margin (cm)"), ("share_at_least_7cm", "evaluation share >= 7 cm"))
-    fig, axes = plt.subplots(len(metrics), len(task_list), figsize=(6.5 * len(task_list), 4 * len(metrics)),
+    metrics = (("mean_margin", "evaluation mean margin (cm)"), ("share_at_least_7cm", "evaluation share >= 7 cm"),
+               ("section6_share", "evaluation episodes meeting section 6"))
+    fig, axes = plt.subplots(len(metrics), len(task_list), figsize=(6.5 * len(task_list), 3.6 * len(metrics)),
                              squeeze=False)
     colours = {a: f"C{i}" for i, a in enumerate(AGENTS)}
     for j, t in enumerate(task_list):
@@ -626,7 +628,7 @@ def plot_curves(outputs: list[dict], path) -> None:
 
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.13, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.09, 1, 0.96))
     ev = outputs[0]["evaluation"] or {}
     save_png(fig, path, f"learning curves: final policies evaluated apart ({ev.get('episodes')} episodes x "
                         f"{ev.get('steps')} steps, learning frozen) at checkpoints of training; mean over seeds",
