@@ -148,7 +148,8 @@ def test_benchmark_scores_every_agent_under_both_action_sets_and_plots(tmp_path,
     assert q["vs_random"]["regret_mean"]["mean"] == pytest.approx(q["regret_mean"]["mean"] - rnd["regret_mean"]["mean"])
     assert q["vs_random"]["eval_mean_margin"]["mean"] == pytest.approx(
         q["evaluation"]["mean_margin"]["mean"] - rnd["evaluation"]["mean_margin"]["mean"])
-    assert out["evaluation"]["starts"]["six-v1"][0] == "[1 1 1 1 1 1]" and len(out["evaluation"]["starts"]["six-v1"]) == 3
+    starts = out["evaluation"]["starts"]["six-v1"]
+    assert starts[0] == "[1 1 1 1 1 1]" and len(starts) == 3
     curve = [c for c in out["curves"] if (c["agent"], c["action_set"], c["task"]) == ("sarsa", "good", "six-v1")]
     assert len(curve) == 1 and curve[0]["env_steps"] == 200  # a run under 1,000 steps: its final evaluation alone
     assert curve[-1]["mean_margin"]["mean"] == pytest.approx(q_eval := row[("sarsa", "good", "six-v1")][

@@ -4,8 +4,9 @@
 - ``random_agent``: a uniform choice within the mask, the floor;
 - ``fggrl_agent``: FGGRL itself (the paper's learner), run through one adapter, and its ablation of
   section 3.2 under the legal action set;
-- ``ppo``: masked PPO from sb3-contrib, the optional extra ``fggrl[agents]``;
-- ``metrics``: what a run is judged by (regret in margin, return, falls, steps to a stable cycle) and
-  intervals that keep their bounds;
+- ``ppo``: masked PPO from sb3-contrib (a per-leg or a flat head), the optional extra ``fggrl[agents]``;
+- ``metrics``: what a run is judged by (regret in margin, share at or above 7 cm, return, falls, steps
+  to a stable cycle, section 6's criterion), intervals that keep their bounds, paired differences;
+- ``evaluation``: final policies evaluated apart, learning frozen, from stated starts and seeds;
 - ``benchmark``: every agent over seeds and both action sets on the same tasks and budgets.
 """

@@ -153,5 +153,6 @@ def memory_profile(setup: Setup, seeds, action_set: str = "good", last: int = 10
         for r in tail:
             counts[r.source] += 1
         n += len(tail)
-    return {"steps": n, "memorized_states": float(np.mean(states)), "memorized_transitions": float(np.mean(transitions)),
+    return {"steps": n, "memorized_states": float(np.mean(states)),
+            "memorized_transitions": float(np.mean(transitions)),
             "sources": {k: v / n for k, v in counts.items()}}

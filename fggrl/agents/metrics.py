@@ -47,7 +47,7 @@ class Step:
     margin: float | None  # its margin (cm), None when a side has no support
     falls: int  # failed attempts before this step
     reset: bool  # Step 6: reinitialised to [1 1 1 1 1 1]
-    six_legged: bool = False  # walked as on six legs: no deficient leg known (five-leg6's prologue, until the first fall)
+    six_legged: bool = False  # walked as on six legs, no deficient leg known (five-leg6's prologue: to the first fall)
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,11 @@
 """Tabular Q-learning and SARSA with masked epsilon-greedy action selection.
 
 The table is keyed by (state code, speed in use, failed attempts at the state, whether the robot
-knows its deficient leg: the environments' Markov state) and holds the actions tried there; an action not tried yet has the value ``initial``. Only actions the environment's ``action_mask`` marks are ever
-chosen. Exploration falls linearly from ``epsilon`` to 0 over the first ``decay`` fraction of the
-budget. The same constants serve every seed and every task.
+knows its deficient leg: the environments' Markov state) and holds the actions tried there; an
+action not tried yet has the value ``initial``. Only actions the environment's ``action_mask`` marks
+are ever chosen. Exploration falls linearly from ``epsilon`` to 0 over the first ``decay`` fraction of
+the budget. The same constants serve every seed and every task. ``frozen``: the final policy, greedy,
+learning nothing (fggrl.agents.evaluation).
 """
 
 from __future__ import annotations
