@@ -1,7 +1,7 @@
 """Speed of the benchmark's agents, and PPO's small tuning (docs/optimum.md).
 
     .venv/bin/python bench/bench_agents.py [--steps N] [--ppo-steps N] [--ppo-tuning] [--default]
-    .venv/bin/python bench/bench_agents.py --plot-from MAIN.json PPO.json --out PNG
+    .venv/bin/python bench/bench_agents.py --plot-from MAIN.json PPO.json:ppo --out PNG
     .venv/bin/python bench/bench_agents.py --memory [--steps N] [--seeds N]
 
 - each agent's environment steps per second of training (CPU seconds of the training run alone, no
@@ -95,7 +95,15 @@ def main() -> None:
         from fggrl.agents.benchmark import plot_curves
 
         i, j = sys.argv.index("--plot-from"), sys.argv.index("--out")
-        plot_curves([json.loads(open(f).read()) for f in sys.argv[i + 1:j]], sys.argv[j + 1])
+        outputs = []
+        for arg_ in sys.argv[i + 1:j]:  # FILE or FILE:AGENT,AGENT (only those agents' curves of that file)
+            name, _, only = arg_.partition(":")
+            out = json.loads(open(name).read())
+            if only:
+                keep = set(only.split(","))
+                out["curves"] = [c for c in out["curves"] if c["agent"] in keep]
+            outputs.append(out)
+        plot_curves(outputs, sys.argv[j + 1])
         return
     steps, ppo_steps = arg("--steps", 20_000), arg("--ppo-steps", 200_000)
     if "--memory" in sys.argv:
