@@ -30,8 +30,8 @@ from dataclasses import replace
 import numpy as np
 
 TUNING_SEED = 2027
-TUNING = ({"n_steps": 64, "ent_coef": 0.01, "learning_rate": 3e-4},  # the shipped one (32 copies)
-          {"n_steps": 64, "ent_coef": 0.0, "learning_rate": 3e-4},
+TUNING = ({"n_steps": 64, "ent_coef": 0.01, "learning_rate": 3e-4},
+          {"n_steps": 64, "ent_coef": 0.0, "learning_rate": 3e-4},  # the shipped one (32 copies; docs/optimum.md)
           {"n_steps": 32, "ent_coef": 0.01, "learning_rate": 3e-4},
           {"n_steps": 64, "ent_coef": 0.01, "learning_rate": 1e-3})
 

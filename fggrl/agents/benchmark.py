@@ -48,7 +48,7 @@ BUDGETS = {  # what each agent is given, beside the same robot steps for all (do
     "sarsa": "tabular, as q-learning, on-policy",
     "random": "no learning: a uniform choice among the action set",
     "ppo": "sb3-contrib MaskablePPO, per-leg head under legal (flat under good), 32 copies x n_steps 64, "
-           "ent_coef 0.01, lr 3e-4, 10 epochs of batches of 256; its own budget of environment steps",
+           "ent_coef 0, lr 3e-4, 10 epochs of batches of 256; its own budget of environment steps",
 }
 PAID_FOR = {  # the signal each agent learns from (docs/optimum.md)
     "fggrl": "its utilities: Eq. (1) on six legs, Eq. (5) on five, spread by Eq. (3); a fall with attempts left "

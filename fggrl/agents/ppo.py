@@ -38,7 +38,7 @@ class PPOParams:
     batch_size: int = 256
     n_epochs: int = 10
     learning_rate: float = 3e-4
-    ent_coef: float = 0.01
+    ent_coef: float = 0.0  # the small tuning: bench/bench_agents.py --ppo-tuning, docs/optimum.md
     gamma: float = 0.99
     episode_steps: int = 1000  # robot steps of one training episode (truncated after)
     net: tuple[int, ...] = (64, 64)
