@@ -51,10 +51,13 @@ _HELD: dict = {}
 
 
 def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
-                  action_set: str = "good") -> list[StepRecord]:
+                  action_set: str = "good", learned: list | None = None) -> list[StepRecord]:
     """One FGGRL episode of ``setup``. ``held`` = s in 1..5: the deficient leg of the experiment is
     locked with its foot at support position s instead of lifted (only the geometry changes).
-    ``action_set``: "good" (the paper's FGGRL) or "legal" (the ablation of section 3.2, module doc)."""
+    ``action_set``: "good" (the paper's FGGRL) or "legal" (the ablation of section 3.2, module doc).
+    ``learned``: a list, to which the episode's utility table (section 4.1) is appended as it ends: its
+    transitions (P, Q, utility) in the order they were memorized, the final policy that
+    fggrl.agents.evaluation.frozen_walk evaluates."""
     if action_set not in ACTION_SETS:
         raise ValueError(f"action set {action_set!r} (expected one of: {', '.join(ACTION_SETS)})")
     if held != RETURN:
@@ -67,7 +70,11 @@ def fggrl_episode(setup: Setup, seed, episode: int = 0, held: int = RETURN,
             tables = _HELD[key] = _HeldLegTables(setup.tables, key[1], held)
         setup = Setup(setup.robot, setup.learning, setup.experiment, dict(setup.paths))
         setup.__dict__["tables"] = tables  # Setup.tables is a cached property: this is its value
-    return _kernel(setup, held, action_set).records(seed, episode)
+    ks = _kernel(setup, held, action_set)
+    records = ks.records(seed, episode)
+    if learned is not None:
+        learned.append(ks.transitions())
+    return records
 
 
 _KERNELS: dict = {}  # per process: the kernel layout of each (setup, locked foot, action set)
@@ -103,4 +110,24 @@ def failing_leg_setup(setup: Setup, leg: int) -> Setup:
 
 
 def as_steps(records: list[StepRecord]) -> list[Step]:
-    return [Step(r.next, r.margin, r.falls, r.source == "reset") for r in records]
+    return [Step(r.next, r.margin, r.falls, r.source == "reset", r.legs == "six") for r in records]
+
+
+def memory_profile(setup: Setup, seeds, action_set: str = "good", last: int = 1000) -> dict:
+    """What FGGRL holds and where its steps come from, over the last ``last`` steps of one episode of
+    ``setup`` per seed: memorized states and transitions (means over those steps) and the share of
+    each source of the next state (``fggrl.episode.SOURCES``). Why the literal learner's learning
+    curve is flat (docs/optimum.md)."""
+    from fggrl.episode import SOURCES
+
+    states, transitions, counts, n = [], [], dict.fromkeys(SOURCES, 0), 0
+    for seed in seeds:
+        tail = fggrl_episode(setup, seed, action_set=action_set)[-last:]
+        states += [r.memorized_states for r in tail]
+        transitions += [r.memorized_transitions for r in tail]
+        for r in tail:
+            counts[r.source] += 1
+        n += len(tail)
+    return {"steps": n, "memorized_states": float(np.mean(states)),
+            "memorized_transitions": float(np.mean(transitions)),
+            "sources": {k: v / n for k, v in counts.items()}}

@@ -18,22 +18,23 @@ import numpy as np
 from fggrl.episode import SOURCES, Setup
 from fggrl.kernel import rules as k
 from fggrl.kernel.rules import NotGood
-from fggrl.kernel.run import KernelSetup, Workspace
+from fggrl.kernel.run import KernelSetup, Workspace, table_of
 
 __all__ = ["Learner", "NotGood"]
 
 EVENT_ROOM = 64  # events of one call beyond one per memorized transition
 
 
-_LAYOUTS: dict[int, tuple[Setup, KernelSetup]] = {}  # per process: the rules' arrays of each setup
+_LAYOUTS: dict[tuple, tuple[Setup, KernelSetup]] = {}  # per process: the rules' arrays of each setup
 
 
-def _layout(setup: Setup) -> KernelSetup:
-    kept = _LAYOUTS.get(id(setup))
+def _layout(setup: Setup, every_legal: bool = False) -> KernelSetup:
+    key = (id(setup), every_legal)
+    kept = _LAYOUTS.get(key)
     if kept is None or kept[0] is not setup:
         if len(_LAYOUTS) >= 8:
             _LAYOUTS.pop(next(iter(_LAYOUTS)))
-        kept = _LAYOUTS[id(setup)] = (setup, KernelSetup(setup, None, None))
+        kept = _LAYOUTS[key] = (setup, KernelSetup(setup, None, None, every_legal))
     return kept[1]
 
 
@@ -73,12 +74,14 @@ def warm_up(setup: Setup) -> None:
 class Learner:
     """One episode's utility table and uniform stream, and the compiled rules over them."""
 
-    def __init__(self, setup: Setup, seed, candidate: Callable | None = None, utility: Callable | None = None):
+    def __init__(self, setup: Setup, seed, candidate: Callable | None = None, utility: Callable | None = None,
+                 every_legal: bool = False):
+        """``every_legal``: the ablation of section 3.2 the agents name "legal" (fggrl.agents.fggrl_agent)."""
         warm_up(setup)
         if not isinstance(seed, np.random.SeedSequence):
             seed = np.random.SeedSequence(seed)
         self.rng = np.random.Generator(np.random.PCG64(seed))
-        self.lay = lay = _layout(setup)
+        self.lay = lay = _layout(setup, every_legal)
         self.candidate, self.utility = candidate, utility
         self._capacity = setup.experiment.total_steps + 2
         self.w = w = Workspace(self._capacity, setup.learning.history, 0, self._capacity + EVENT_ROOM)
@@ -145,15 +148,14 @@ class Learner:
 
     def transitions(self) -> list[tuple[int, int, float]]:
         """The memorized transitions (P, Q, utility), sources in the order they were memorized."""
-        w, out = self.w, []
-        p = int(w.META[k.OUT_HEAD])
-        while p >= 0:
-            j = int(w.S[p, k.HEAD])
-            while j >= 0:
-                out.append((p, int(w.T[j, k.T_DST]), float(w.TU[j])))
-                j = int(w.T[j, k.T_NEXT])
-            p = int(w.S[p, k.NEXT])
-        return out
+        return table_of(self.w)
+
+    def load(self, transitions) -> None:
+        """Memorize ``transitions`` (P, Q, utility), in their order: a table another episode left (table_of)."""
+        w = self.w
+        for p, q, u in transitions:
+            self._room()
+            k._add(w.S, w.T, w.TU, w.FREE, w.META, p, q, u)
 
     # --- rewards --------------------------------------------------------------------------------------
 

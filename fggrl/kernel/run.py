@@ -189,6 +189,10 @@ class KernelSetup:
                                   int(err[c.X_TO]), None if v < 0 else v)
         raise AssertionError(f"the interpreter stopped with code {code}")
 
+    def transitions(self) -> list[tuple[int, int, float]]:
+        """The utility table the last episode of this thread left (table_of)."""
+        return table_of(self.work)
+
     def records(self, seed, episode: int = 0) -> list[StepRecord]:
         """The StepRecords of one episode, as the event-driven runtime gives them (fggrl.runtime.runner)."""
         n, R, RF = self.run(seed)
@@ -224,6 +228,20 @@ class KernelSetup:
                                     None if o[j.O_CLEAN_RUN_STEP] < 0 else o[j.O_CLEAN_RUN_STEP])
         success["all"] = all(success.values())
         return EpisodeSummary(episode, success, tail_margin, five)
+
+
+def table_of(w: "Workspace") -> list[tuple[int, int, float]]:
+    """A workspace's memorized transitions (P, Q, utility): sources in the order they were memorized, each
+    source's transitions in the order they were (the order selection draws in, docs/kernel.md)."""
+    out = []
+    p = int(w.META[k.OUT_HEAD])
+    while p >= 0:
+        j = int(w.S[p, k.HEAD])
+        while j >= 0:
+            out.append((p, int(w.T[j, k.T_DST]), float(w.TU[j])))
+            j = int(w.T[j, k.T_NEXT])
+        p = int(w.S[p, k.NEXT])
+    return out
 
 
 class Workspace:
