@@ -32,7 +32,7 @@ import numpy as np
 
 from fggrl.agents.evaluation import METRICS as EVAL_METRICS, Protocol
 from fggrl.agents.fggrl_agent import ACTION_SETS
-from fggrl.agents.metrics import BOOTSTRAP, PAIRED, WILSON, Step, bootstrap_mean, paired_bootstrap, score
+from fggrl.agents.metrics import BOOTSTRAP, PAIRED, WILSON, Step, bootstrap_mean, paired_bootstrap, recorded_step, score
 from fggrl.errors import UsageError
 
 AGENTS = ("fggrl", "fggrl-section6", "q-learning", "sarsa", "random", "ppo")
@@ -144,12 +144,6 @@ def make_env(task: Task, steps: int, learning=None, action_set: str = "legal"):
         return gymnasium.make("fggrl/FiveLegged-v0", deficient_leg=task.deficient, max_steps=steps, learning=learning,
                               mask=action_set, prologue=True)
     return gymnasium.make("fggrl/FreeGait-v0", speed=task.speed, max_steps=steps, learning=learning, mask=action_set)
-
-
-def recorded_step(info, falls: int) -> Step:
-    """The robot step an environment's ``info`` completes, after ``falls`` failed attempts."""
-    return Step(info["state"], None if info["reset"] else info["margin"], falls, info["reset"],
-                not info["deficient_known"])
 
 
 def run_masked(agent, env, steps: int, seed: int, checkpoints=(), at_checkpoint=None) -> list[Step]:

@@ -121,7 +121,7 @@ def frozen_walk(setup, table, seed, start: int, steps: int, action_set: str = "g
 def env_walk(agent, env, steps: int, seed, start: int) -> list[Step]:
     """``agent`` (frozen: ``act(info)``, or ``policy(obs, info)`` for PPO) for ``steps`` robot steps of
     ``env`` from ``start``."""
-    from fggrl.agents.benchmark import recorded_step
+    from fggrl.agents.metrics import recorded_step
 
     obs, info = env.reset(seed=int(seed.generate_state(1)[0]), options={"state": _legs(start)})
     choose = getattr(agent, "policy", None)

@@ -160,3 +160,9 @@ def bootstrap_mean(values: list[float], level: float = 0.95, resamples: int = BO
     means = x[rng.integers(0, len(x), size=(resamples, len(x)))].mean(axis=1)
     lo, hi = np.clip(np.quantile(means, [(1 - level) / 2, (1 + level) / 2]), low, high)
     return m, float(lo), float(hi)
+
+
+def recorded_step(info, falls: int) -> Step:
+    """The robot step an environment's ``info`` completes, after ``falls`` failed attempts."""
+    return Step(info["state"], None if info["reset"] else info["margin"], falls, info["reset"],
+                not info["deficient_known"])

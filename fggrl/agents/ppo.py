@@ -77,7 +77,7 @@ class _Recorder(gymnasium.Wrapper):
         self._falls = 0
 
     def step(self, action):
-        from fggrl.agents.benchmark import recorded_step
+        from fggrl.agents.metrics import recorded_step
 
         obs, r, term, trunc, info = self.env.step(action)
         self._falls += info["fell"]
