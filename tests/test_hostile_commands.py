@@ -56,7 +56,7 @@ SWEEP = SPECS_DIR / "sweeps" / "paper-readings.toml"
 SEED_COMMANDS = {
     "montecarlo": ["montecarlo"], "sweep": ["sweep", SWEEP], "robot-study": ["robot-study"],
     "physics-compare": ["physics", "compare"], "benchmark-faults": ["benchmark", "faults"],
-    "benchmark-agents": ["benchmark", "agents"],
+    "benchmark-agents": ["benchmark", "agents"], "dips": ["dips"],
 }
 
 
@@ -80,6 +80,8 @@ SIZES = {  # name: (argv, option)
     "sweep-episodes-1e12": (["sweep", SWEEP, "--episodes", BIG], "--episodes"),
     "physics-samples-1e12": (["physics", "compare", "--samples", BIG], "--samples"),
     "montecarlo-episodes-0": (["montecarlo", "--episodes", "0"], "--episodes"),
+    "dips-episodes-1e12": (["dips", "--episodes", BIG], "--episodes"),
+    "dips-episodes-0": (["dips", "--episodes", "0"], "--episodes"),
     "robot-study-episodes-0": (["robot-study", "--episodes", "0"], "--episodes"),
     "montecarlo-jobs-0": (["montecarlo", "--jobs", "0"], "--jobs"),
     "montecarlo-jobs-minus-1": (["montecarlo", "--jobs", "-1"], "--jobs"),
@@ -208,3 +210,19 @@ def test_edited_machine(case, tmp_path, capsys):
     refused(capsys, ["run", "--machines", folder, "--steps", "1", "--no-plot", "--out", out],
             str(folder / f"{which}.toml"), says)
     assert not out.exists()
+
+
+# --- two storages in one folder -------------------------------------------------------------------------
+
+def test_two_storages_in_one_folder_with_one_search_spec_keep_their_own_trials(tmp_path, capsys):
+    """Each storage has its own CSV of trials, named after it: the second study never replaces the first's rows."""
+    from tests.test_search import search, tiny
+
+    spec = tiny(tmp_path)
+    assert search(spec, f"sqlite:///{tmp_path / 'a.db'}", 1) == 0
+    first = (tmp_path / "a.db.trials.csv").read_text()
+    assert search(spec, f"sqlite:///{tmp_path / 'b.db'}", 2) == 0
+    capsys.readouterr()
+    assert (tmp_path / "a.db.trials.csv").read_text() == first and len(first.splitlines()) == 2
+    assert len((tmp_path / "b.db.trials.csv").read_text().splitlines()) == 3
+    assert not (tmp_path / "trials.csv").exists()

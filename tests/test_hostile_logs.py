@@ -356,3 +356,61 @@ def test_optimum_of_a_robot_with_a_leg_moved(tmp_path, capsys):
     for r in results:  # every state of each optimum stands on the robot given
         assert all(state_margin(edited, tuple(s)) >= edited.min_margin_cm for s in r["cycle"])
         assert r["value"] is None or r["value"] >= edited.min_margin_cm
+
+
+# --- kill -9: a log cut at any record ---------------------------------------------------------------------
+
+def record_ends(path) -> list[tuple[int, int]]:
+    """(end offset, messages read so far) after each record of the MCAP file at ``path`` (its framing only)."""
+    import struct
+
+    from mcap.opcode import Opcode
+
+    data, at, out, messages = Path(path).read_bytes(), 8, [], 0
+    while at + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, at)
+        at += 9 + length
+        messages += opcode == Opcode.CHUNK  # the rewritten log below has one message per chunk
+        out.append((at, messages))
+        if opcode == Opcode.FOOTER:
+            break
+    return out
+
+
+def test_check_of_a_log_cut_at_every_record_of_its_last_step(three_steps, tmp_path, capsys):
+    """kill -9 leaves a log cut wherever the writer's last chunk ended; in a give-up the step record comes
+    before its last attempt's fall. Every prefix of the last step (one message per chunk, so a cut can fall
+    between any two records) passes check: what is in the file is consistent, what follows it was never
+    written."""
+    from mcap.writer import CompressionType, Writer
+
+    log = tmp_path / "run.mcap"
+    assert main(["run", "--experiment", str(three_steps), "--seed", "4", "--steps", "22", "--out", str(log),
+                 "--no-plot"]) == 0
+    c = read_log(log)
+    steps = [m for t, _, m in c.messages if t == STEP]
+    assert steps[-1]["source"] == "reset" and steps[-1]["falls"] == 3  # a give-up: its last fall follows its record
+    one = tmp_path / "one-message-per-chunk.mcap"
+    with open(one, "wb") as f:
+        w = Writer(f, compression=CompressionType.NONE, chunk_size=1)
+        w.start(PROFILE, "hostile")
+        w.add_metadata(METADATA_NAME, dict(c.metadata))
+        channels = {}
+        for t, ns, m in c.messages:
+            if t not in channels:
+                sid = w.register_schema(c.schemas[t].get("title", t), "jsonschema", json.dumps(c.schemas[t]).encode())
+                channels[t] = w.register_channel(t, "json", sid)
+            w.add_message(channels[t], ns, json.dumps(m).encode(), ns)
+        w.finish()
+    first = next(i for i, (t, _, m) in enumerate(c.messages) if t != STEP and m.get("step") == 22)
+    last = next(i for i, (t, _, m) in enumerate(c.messages) if t == "/fggrl/run" and m["event"] == "end")
+    data = one.read_bytes()
+    cuts = [end for end, n in record_ends(one) if first <= n <= last]
+    after_record = 0
+    for end in cuts:
+        cut = tmp_path / "cut.mcap"
+        cut.write_bytes(data[:end])
+        code, out, _ = run(capsys, "check", cut)
+        assert code == 0 and "all rules hold" in out, (end, out)
+        after_record += "of its 3 falls are in the log" in out
+    assert after_record >= 2  # the cuts between the step record and its last fall were among them

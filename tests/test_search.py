@@ -186,7 +186,7 @@ def test_study_made_with_another_space_or_grading_is_refused_and_kept(tmp_path, 
     db = tmp_path / "s.db"
     assert search(tiny(tmp_path), f"sqlite:///{db}", 2) == 0
     before = finished_values(db)
-    rows = (tmp_path / "trials.csv").read_text()
+    rows = (tmp_path / "s.db.trials.csv").read_text()
     other = tiny(tmp_path, '"learning.readings.p_u" = ["mean", "sum-capped"]\n', name="tiny")
     _refused(capsys, other, f"sqlite:///{db}", "another search space", 4)
     from fggrl.specs import grades
@@ -197,21 +197,18 @@ def test_study_made_with_another_space_or_grading_is_refused_and_kept(tmp_path, 
     monkeypatch.setitem(grades.READING_GRADES, "p_u", changed)
     _refused(capsys, tiny(tmp_path), f"sqlite:///{db}", "another grading", 4)
     assert finished_values(db) == before
-    assert (tmp_path / "trials.csv").read_text() == rows
+    assert (tmp_path / "s.db.trials.csv").read_text() == rows
 
 
-def test_two_searches_in_one_folder_and_a_csv_folder_are_refused_before_a_trial(tmp_path, capsys):
+def test_two_searches_in_one_storage_and_a_csv_folder_are_refused_before_a_trial(tmp_path, capsys):
     db = tmp_path / "s.db"
     assert search(tiny(tmp_path), f"sqlite:///{db}", 1) == 0
-    rows = (tmp_path / "trials.csv").read_text()
+    rows = (tmp_path / "s.db.trials.csv").read_text()
     second = tiny(tmp_path, '"learning.readings.draw" = ["proportional", "greedy"]\n', name="second")
     _refused(capsys, second, f"sqlite:///{db}", "already holds the search 'tiny'")
-    _refused(capsys, second, f"sqlite:///{tmp_path / 'other.db'}", "trials of another search")
-    assert (tmp_path / "trials.csv").read_text() == rows
-    assert not (tmp_path / "other.db").exists() or "second" not in optuna.get_all_study_names(
-        f"sqlite:///{tmp_path / 'other.db'}")
+    assert (tmp_path / "s.db.trials.csv").read_text() == rows
     folder = tmp_path / "f"
-    (folder / "trials.csv").mkdir(parents=True)
+    (folder / "s.db.trials.csv").mkdir(parents=True)
     _refused(capsys, tiny(folder), f"sqlite:///{folder / 's.db'}", "is a folder")
     assert not (folder / "s.db").exists() or not optuna.get_all_study_names(f"sqlite:///{folder / 's.db'}")
 
@@ -359,7 +356,7 @@ def test_trials_n_is_exact_across_an_interruption_and_resume(tmp_path, capsys, m
     assert [t[2] for t in after if t[1] == "COMPLETE"][2:4] == failed  # the interrupted batch, run again
     assert search(path, f"sqlite:///{db}", 5) == 0  # held: nothing more runs
     assert [t[1] for t in trials_of(db)].count("COMPLETE") == 5
-    with open(tmp_path / "trials.csv") as fh:
+    with open(tmp_path / "s.db.trials.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert [int(r["trial"]) for r in rows] == [t[0] for t in after if t[1] == "COMPLETE"]
 

@@ -232,7 +232,10 @@ class _LogAudit:
 
     def finish(self, complete: bool) -> None:
         rep, closing = self.rep, self.closing
-        self._flush(last=True)
+        # a run that did not end (killed: no end event; or stopped by a signal or a fault) may have lost the records
+        # its last step writes after its step record (the fall of a give-up's last attempt): they are not asked for
+        self._flush(last=True, cut=closing is None and not complete or closing is not None
+                    and closing["event"] != "end")
         if rep.steps == 0 and (closing is None and not complete or closing and closing["event"] == "interrupted"):
             rep.notes.append("the run stopped before its first step: there is nothing to audit")
         elif rep.steps == 0:
@@ -249,8 +252,9 @@ class _LogAudit:
             rep.notes.append("the log has no end event (the run was killed or is still running): checked as far "
                              "as it goes")
 
-    def _flush(self, last: bool) -> None:
-        """Audit the gathered step; ``last``: no event follows it."""
+    def _flush(self, last: bool, cut: bool = False) -> None:
+        """Audit the gathered step; ``last``: no event follows it; ``cut``: and the run ended inside it, so the
+        records that follow its step record may be missing."""
         if self.key is None:
             return
         (episode, step), rep = self.key, self.rep
@@ -272,7 +276,7 @@ class _LogAudit:
                 same = all(r == records[0] for r in records)
                 rep.violations.append(Violation(episode, step, "records", f"{len(records)} step records"
                                                 f"{', identical' if same else ' that contradict each other'}"))
-            rep.violations += ep.step(self.group)
+            rep.violations += ep.step(self.group, rep if cut else None)
         rep.steps += bool(records)
 
 
@@ -347,8 +351,9 @@ class _EpisodeAudit:
             if rec["legs"] == "five" and not self.five:
                 self.five, self.v_cmd = True, self.exp.epoch_at(rec["step"]).speed
 
-    def step(self, events: list[tuple[str, dict]]) -> list[Violation]:
-        """Audit one step from its events, in file order."""
+    def step(self, events: list[tuple[str, dict]], cut: Report | None = None) -> list[Violation]:
+        """Audit one step from its events, in file order. ``cut``: the log ends inside this step, after its step
+        record; what the step writes after that record is judged as far as it goes (a note in ``cut`` says so)."""
         if self.stopped is not None:
             return []
         g = defaultdict(list)
@@ -454,7 +459,11 @@ class _EpisodeAudit:
                           f"{equation} of margin {reward_margin} at v={v} (commanded {vc})")
         # falls
         falls = g.get(T.FALL, [])
-        if len(falls) != rec["falls"]:
+        first = [f["attempt"] for f in falls] == list(range(1, len(falls) + 1))  # the later attempts' falls are lost
+        if cut is not None and len(falls) < rec["falls"] and first:
+            cut.notes.append(f"episode {self.episode} step {rec['step']}: {len(falls)} of its {rec['falls']} falls "
+                             "are in the log, which ends after the step record: the others were not written")
+        elif len(falls) != rec["falls"]:
             bad("five-legged", f"{len(falls)} falls recorded, the step says {rec['falls']}")
         if self.simulated:
             for f in falls:

@@ -17,7 +17,8 @@ def add_parsers(sub) -> None:
                    help="screening episodes of a complete trial (default: the search file's last rung; "
                         "the other rungs scale with it)")
     p.add_argument("--storage", metavar="URL", default=None,
-                   help="optuna storage (default sqlite:///logs/searches/NAME/study.db); trials.csv goes beside it")
+                   help="optuna storage (default sqlite:///logs/searches/NAME/study.db); its trials go beside it, "
+                        "in a CSV named after it (study.db.trials.csv)")
     p.add_argument("--jobs", "-j", type=A.jobs, default=None,
                    help="worker processes (default and most: the CPUs this process may use); the results are "
                         "the same for any number")

@@ -8,9 +8,11 @@ with one line (exit 2), before anything is written, when the storage
 - holds a study of that name that fggrl search did not make, or made for another space or another
   grading of the values (``fggrl.specs.grades``), or that optimizes other directions (a
   single-objective or a "maximize" study);
-- holds another fggrl search whose trials.csv is the same file (two specs in one folder);
+- holds another fggrl search (two specs in one storage would share its CSV of trials);
 
-or when ``trials.csv`` beside it is a folder, or a file with other columns. One ``fggrl search`` at a
+or when its CSV of trials is a folder, or a file with other columns. Each storage has a CSV of its own,
+named after it (``study.db`` -> ``study.db.trials.csv`` beside it), so two storages in one folder never
+write each other's trials. One ``fggrl search`` at a
 time works on a SQLite study (a lock file beside it): a second is refused rather than failing the
 first one's running trials as stale.
 """
@@ -48,12 +50,18 @@ def sqlite_file(url: str) -> Path | None:
     return Path(url.removeprefix("sqlite:///").split("?", 1)[0]) if url.startswith("sqlite:///") else None
 
 
+CSV_SUFFIX = ".trials.csv"
+
+
 def csv_path(url: str, name: str) -> Path:
-    """trials.csv beside a SQLite file; under logs/searches/NAME for any other storage."""
+    """The storage's CSV of trials: beside a SQLite file, named after it (``study.db.trials.csv``); under
+    logs/searches/NAME for any other storage, named after a digest of its URL (one CSV per storage)."""
     f = sqlite_file(url)
     if f is not None and str(f) not in ("", ":memory:"):
-        return f.parent / "trials.csv"
-    return LOGS_DIR / "searches" / name / "trials.csv"
+        return f.with_name(f.name + CSV_SUFFIX)
+    import hashlib
+
+    return LOGS_DIR / "searches" / name / f"storage-{hashlib.sha256(url.encode()).hexdigest()[:12]}{CSV_SUFFIX}"
 
 
 def check_url(url: str) -> None:
@@ -139,7 +147,7 @@ class Lock:
 
 
 def check_study(storage, spec, url: str) -> None:
-    """Refuse a study of the spec's name that this search cannot use, and a shared trials.csv."""
+    """Refuse a study of the spec's name that this search cannot use, and a CSV of trials shared with another."""
     summaries = {s.study_name: s for s in optuna.get_all_study_summaries(storage, include_best_trial=False)}
     found = summaries.get(spec.name)
     if found is not None:
@@ -190,7 +198,7 @@ def check_csv(path: Path, spec) -> None:
 
 
 def write_csv(path: Path, spec, rows: list[list]) -> None:
-    """The whole trials.csv, rewritten from the study: a temporary file renamed into place."""
+    """The whole CSV of trials, rewritten from the study: a temporary file renamed into place."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "w", newline="") as fh:
