@@ -360,39 +360,13 @@ def test_optimum_of_a_robot_with_a_leg_moved(tmp_path, capsys):
 
 # --- kill -9: a log cut at any record ---------------------------------------------------------------------
 
-def record_ends(path) -> list[tuple[int, int]]:
-    """(end offset, messages read so far) after each record of the MCAP file at ``path`` (its framing only)."""
-    import struct
-
-    from mcap.opcode import Opcode
-
-    data, at, out, messages = Path(path).read_bytes(), 8, [], 0
-    while at + 9 <= len(data):
-        opcode, length = struct.unpack_from("<BQ", data, at)
-        at += 9 + length
-        messages += opcode == Opcode.CHUNK  # the rewritten log below has one message per chunk
-        out.append((at, messages))
-        if opcode == Opcode.FOOTER:
-            break
-    return out
-
-
-def test_check_of_a_log_cut_at_every_record_of_its_last_step(three_steps, tmp_path, capsys):
-    """kill -9 leaves a log cut wherever the writer's last chunk ended; in a give-up the step record comes
-    before its last attempt's fall. Every prefix of the last step (one message per chunk, so a cut can fall
-    between any two records) passes check: what is in the file is consistent, what follows it was never
-    written."""
+def plain_copy(src, out, chunk_size: int) -> Path:
+    """The log at ``src`` written again, uncompressed, in chunks of ``chunk_size`` bytes (1: a message each)."""
     from mcap.writer import CompressionType, Writer
 
-    log = tmp_path / "run.mcap"
-    assert main(["run", "--experiment", str(three_steps), "--seed", "4", "--steps", "22", "--out", str(log),
-                 "--no-plot"]) == 0
-    c = read_log(log)
-    steps = [m for t, _, m in c.messages if t == STEP]
-    assert steps[-1]["source"] == "reset" and steps[-1]["falls"] == 3  # a give-up: its last fall follows its record
-    one = tmp_path / "one-message-per-chunk.mcap"
-    with open(one, "wb") as f:
-        w = Writer(f, compression=CompressionType.NONE, chunk_size=1)
+    c = read_log(src)
+    with open(out, "wb") as f:
+        w = Writer(f, compression=CompressionType.NONE, chunk_size=chunk_size)
         w.start(PROFILE, "hostile")
         w.add_metadata(METADATA_NAME, dict(c.metadata))
         channels = {}
@@ -402,6 +376,48 @@ def test_check_of_a_log_cut_at_every_record_of_its_last_step(three_steps, tmp_pa
                 channels[t] = w.register_channel(t, "json", sid)
             w.add_message(channels[t], ns, json.dumps(m).encode(), ns)
         w.finish()
+    return out
+
+
+def records(path) -> list[tuple[int, int, int]]:
+    """(opcode, start, end) of each record of the MCAP file at ``path`` (its framing only)."""
+    import struct
+
+    from mcap.opcode import Opcode
+
+    data, at, out = Path(path).read_bytes(), 8, []
+    while at + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, at)
+        out.append((opcode, at, at + 9 + length))
+        at += 9 + length
+        if opcode == Opcode.FOOTER:
+            break
+    return out
+
+
+def record_ends(path) -> list[tuple[int, int]]:
+    """(end offset, chunks so far) after each record of the MCAP file at ``path``."""
+    from mcap.opcode import Opcode
+
+    chunks, out = 0, []
+    for opcode, _, end in records(path):
+        chunks += opcode == Opcode.CHUNK
+        out.append((end, chunks))
+    return out
+
+
+def test_check_of_a_log_cut_at_every_record_of_its_last_step(three_steps, tmp_path, capsys):
+    """kill -9 leaves a log cut wherever the writer's last chunk ended; in a give-up the step record comes
+    before its last attempt's fall. Every prefix of the last step (one message per chunk, so a cut can fall
+    between any two records) passes check: what is in the file is consistent, what follows it was never
+    written."""
+    log = tmp_path / "run.mcap"
+    assert main(["run", "--experiment", str(three_steps), "--seed", "4", "--steps", "22", "--out", str(log),
+                 "--no-plot"]) == 0
+    c = read_log(log)
+    steps = [m for t, _, m in c.messages if t == STEP]
+    assert steps[-1]["source"] == "reset" and steps[-1]["falls"] == 3  # a give-up: its last fall follows its record
+    one = plain_copy(log, tmp_path / "one-message-per-chunk.mcap", chunk_size=1)
     first = next(i for i, (t, _, m) in enumerate(c.messages) if t != STEP and m.get("step") == 22)
     last = next(i for i, (t, _, m) in enumerate(c.messages) if t == "/fggrl/run" and m["event"] == "end")
     data = one.read_bytes()
@@ -414,3 +430,24 @@ def test_check_of_a_log_cut_at_every_record_of_its_last_step(three_steps, tmp_pa
         assert code == 0 and "all rules hold" in out, (end, out)
         after_record += "of its 3 falls are in the log" in out
     assert after_record >= 2  # the cuts between the step record and its last fall were among them
+
+
+# --- a chunk that fails its CRC ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("which", ["last", "middle"])
+def test_replay_of_a_log_with_a_chunk_that_fails_its_crc(short_log, tmp_path, capsys, which):
+    """The chunk's messages are lost: replay names the loss and never says identical; check fails the log."""
+    from mcap.opcode import Opcode
+
+    plain = plain_copy(short_log, tmp_path / "plain.mcap", chunk_size=16 * 1024)
+    chunks = [(start, end) for opcode, start, end in records(plain) if opcode == Opcode.CHUNK]
+    start, end = chunks[-1] if which == "last" else chunks[len(chunks) // 2]
+    data = bytearray(plain.read_bytes())
+    data[(start + end) // 2] ^= 0x20  # a byte of a message: the chunk's CRC no longer matches
+    bad = tmp_path / "crc.mcap"
+    bad.write_bytes(bytes(data))
+    code, out, _ = run(capsys, "replay", bad)
+    assert code == 1 and "fails its CRC check" in out and "replay identical" not in out, out
+    assert ("replay not identical: 1 damaged record lost its messages" if which == "last" else "replay differs") in out
+    code, out, _ = run(capsys, "check", bad)
+    assert code == 1 and "readable: a record cannot be read" in out

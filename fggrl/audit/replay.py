@@ -72,10 +72,13 @@ class ReplayReport:
     fall_differences: list = field(default_factory=list)
     note: str | None = None
     not_replayed: dict = field(default_factory=dict)  # why -> events of the log left out of the comparison
+    lost: str | None = None  # damaged records the reader skipped: their messages cannot be compared
 
     @property
     def identical(self) -> bool:
-        return self.divergence is None
+        """Every event of the log reproduced: none differs, and none was lost to damage (a log that lost
+        messages cannot be called identical to anything)."""
+        return self.divergence is None and self.lost is None
 
 
 @dataclass
@@ -256,6 +259,9 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
                           not_replayed=dict(survey.skipped))
     if isinstance(robot, PlaybackRobot):
         report.fall_differences = robot.disagreements
+    if contents.damage:
+        n = len(contents.damage)
+        report.lost = f"{n} damaged record{'s' if n > 1 else ''} lost {'their' if n > 1 else 'its'} messages"
     if contents.recovered and not contents.closed and not contents.damage and not contents.cut_short:
         report.note = (f"{contents.path} has no footer (the run was killed, or is still being written): replayed the "
                        f"recovered part, up to its last complete record ({contents.recovered})")
@@ -271,7 +277,11 @@ def format_report(report: ReplayReport, deficient=()) -> str:
     d = report.divergence
     left_out = ", ".join(f"{t} ({n:,})" for t, n in report.not_replayed.items())
     total = report.events + sum(report.not_replayed.values())
-    if d is None:
+    if d is None and report.lost:
+        lines.append(f"replay not identical: {report.lost}, which cannot be compared; the {report.events:,} events "
+                     f"left in {report.steps} steps reproduce exactly (of the log's {total:,}; not replayed: "
+                     f"{left_out or 'none'})")
+    elif d is None:
         lines.append(f"replay identical: {report.events:,} events in {report.steps} steps reproduced exactly "
                      f"(of the log's {total:,}; not replayed: {left_out or 'none'})")
     else:
