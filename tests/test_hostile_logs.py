@@ -451,3 +451,23 @@ def test_replay_of_a_log_with_a_chunk_that_fails_its_crc(short_log, tmp_path, ca
     assert ("replay not identical: 1 damaged record lost its messages" if which == "last" else "replay differs") in out
     code, out, _ = run(capsys, "check", bad)
     assert code == 1 and "readable: a record cannot be read" in out
+
+
+# --- logs of no step: one verdict -------------------------------------------------------------------------
+
+def test_check_of_a_log_with_no_step_fails_whatever_ended_it(short_log, tmp_path, capsys):
+    """A run that stopped on a fault before its first step (its log untouched) and a log cut before its
+    first message get the same verdict: nothing can be said to hold (the rule 'records')."""
+    from mcap.opcode import Opcode
+
+    fault = tmp_path / "fault.mcap"
+    code, _, _ = run(capsys, "run", "--backend", "serial", "--port", tmp_path / "no-such-port", "--out", fault,
+                     "--no-plot")
+    assert code == 1 and fault.exists()
+    plain = plain_copy(short_log, tmp_path / "plain.mcap", chunk_size=1)
+    metadata = next(end for opcode, _, end in records(plain) if opcode == Opcode.METADATA)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(plain.read_bytes()[:metadata])
+    for log, why in ((fault, "the run's fault: "), (cut, "the file ends before it")):
+        code, out, _ = run(capsys, "check", log)
+        assert code == 1 and f"log: records: the log holds no step ({why}" in out and "all rules hold" not in out

@@ -29,7 +29,8 @@ RULES = {
     "readable": "every record of the log can be read: a damaged record is named by topic and byte, and the audit "
                 "goes on after it",
     "schema": "every record fits its topic's schema (fggrl.log.topics)",
-    "records": "a log holds steps; each step has one step record; steps come in order, none twice",
+    "records": "a log holds at least one step, whatever ended the run (a log of no step has nothing that "
+               "can hold); each step has one step record; steps come in order, none twice",
     "end": "the run's end event is last and closes exactly the step records the log holds (count and digest)",
     "leg-move": "every leg transition is a legal move at its speed (docs/design.md section 1)",
     "leg-composition": "the leg transitions of the step's last attempt compose P(n) -> P(n+1)",
@@ -236,11 +237,14 @@ class _LogAudit:
         # its last step writes after its step record (the fall of a give-up's last attempt): they are not asked for
         self._flush(last=True, cut=closing is None and not complete or closing is not None
                     and closing["event"] != "end")
-        if rep.steps == 0 and (closing is None and not complete or closing and closing["event"] == "interrupted"):
-            rep.notes.append("the run stopped before its first step: there is nothing to audit")
-        elif rep.steps == 0:
-            ended = f" (the run's {closing['event']}: {closing['detail']})" if closing else ""
-            rep.violations.append(Violation(None, None, "records", f"the log holds no step{ended}: there is "
+        if rep.steps == 0:  # nothing can be said to hold: the same verdict whatever ended the log so early
+            if closing is not None:
+                ended = f"the run's {closing['event']}: {closing['detail']}"
+            elif complete:
+                ended = "the file is closed without an end event"
+            else:
+                ended = "the file ends before it, with no end event: the run was killed, or the file cut"
+            rep.violations.append(Violation(None, None, "records", f"the log holds no step ({ended}): there is "
                                                                    "nothing to check"))
         if closing is not None and closing["event"] == "interrupted":
             whole = closing["steps"] if closing["steps"] is not None else rep.steps
