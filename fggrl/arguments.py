@@ -118,7 +118,23 @@ def every_parser(parser):
 
 class Parser(argparse.ArgumentParser):
     """The command line's parser (and, through ``add_subparsers``, every subcommand's): a bad argument is
-    one line naming it, exit code 2, without the usage block."""
+    one line naming it and the subcommand it was given to (``fggrl run: unrecognized arguments: --plot x``),
+    exit code 2, without the usage block. The namespace's ``prog`` is the subcommand's (``fggrl log export``)."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        if not getattr(namespace, "prog", None):  # the deepest subcommand's parser returns first
+            namespace.prog = self.prog
+        return namespace, extras
+
+    def parse_args(self, args=None, namespace=None):
+        namespace, extras = self.parse_known_args(args, namespace)
+        if extras:
+            from fggrl.errors import one_line
+
+            self.exit(2, f"{namespace.prog}: {one_line('unrecognized arguments: ' + ' '.join(extras))} "
+                         f"(see {namespace.prog} --help)\n")
+        return namespace
 
     def error(self, message: str):
         from fggrl.errors import one_line

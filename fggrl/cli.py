@@ -55,9 +55,10 @@ def main(argv: list[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # --help, --version, or a bad argument (said in one line)
             return exc.code if isinstance(exc.code, int) else 0
-        command = f"fggrl {args.command}"
-        from fggrl import commands
+        command = args.prog  # the subcommand's: every line it prints names it (fggrl.errors)
+        from fggrl import commands, signals
 
+        signals.name_command(command)
         commands.invocation[:] = sys.argv[1:] if argv is None else argv  # cited by every figure it writes
         return _run(args, command)
     except KeyboardInterrupt as exc:  # a stop signal: the command's clean-up has run on the way here
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args, command: str) -> int:
-    from fggrl.errors import FggrlError, one_line
+    from fggrl.errors import USAGE, FggrlError, one_line
 
     try:
         return int(args.func(args) or 0)
@@ -79,7 +80,7 @@ def _run(args, command: str) -> int:
     except OSError as exc:  # a file, folder or port the command could not use: a user's problem, not a bug
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{command}: {one_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
-        return 1
+        return USAGE
 
 
 if __name__ == "__main__":

@@ -1,4 +1,14 @@
-"""User-facing errors: each carries one line that the command line prints instead of a traceback.
+"""User-facing errors: each carries one line that the command line prints instead of a traceback, and the
+exit code of the one rule every command follows (the README's "Exit codes"):
+
+- 0 (OK): the command did what it was asked;
+- 1 (VERDICT): it ran, and its answer is a failure: violations (check, verify), a replay that differs, a
+  robot fault that stopped a run;
+- 2 (USAGE): it could not run on what it was given: a bad or missing value, a file that is missing or is
+  not what the option names, a port in use, a missing extra (``require``);
+- 128 + the signal's number (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP): a stop signal (fggrl.signals).
+
+Each line starts with the subcommand that prints it (``fggrl run: ...``, ``fggrl dips: stopped by Ctrl-C``).
 
 Every error of the project survives a process boundary (a worker of a process pool pickles what it
 raises, the parent unpickles it): ``Portable`` rebuilds the exception from its message and attributes,
@@ -25,16 +35,25 @@ class Portable:
         return _rebuilt, (type(self), self.args, dict(self.__dict__))
 
 
-class FggrlError(Portable, Exception):
-    """An error a user can act on. ``exit_code`` is what the command line exits with."""
+OK, VERDICT, USAGE = 0, 1, 2  # the exit codes above; a signal's is fggrl.signals.Terminated.exit_code
 
-    exit_code = 1
+
+class FggrlError(Portable, Exception):
+    """An error a user can act on: what was given cannot be used. ``exit_code`` is what the command line exits
+    with (USAGE; a Verdict's is VERDICT)."""
+
+    exit_code = USAGE
+
+
+class Verdict(FggrlError):
+    """The command ran and its answer is a failure (a robot fault that stopped the run, a log that cannot be
+    replayed for what it holds)."""
+
+    exit_code = VERDICT
 
 
 class SpecError(FggrlError):
     """A malformed or inconsistent spec: names the file and the key."""
-
-    exit_code = 2
 
     def __init__(self, file, key: str, problem: str):
         self.file, self.key, self.problem = str(file), key, problem
@@ -44,8 +63,6 @@ class SpecError(FggrlError):
 
 class UsageError(FggrlError):
     """A bad argument on the command line (unknown speed, malformed state string...)."""
-
-    exit_code = 2
 
 
 def require(module: str, extra: str, what: str):

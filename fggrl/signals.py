@@ -102,6 +102,7 @@ class StopSignals:
 
 
 _active: StopSignals | None = None
+_command = "fggrl"  # what the at-once exit's line names: the subcommand, once the command line is read
 _arrived: int | None = None  # the stop signal a handler of this module took, if one did
 _MAIN = threading.main_thread().ident
 
@@ -140,6 +141,12 @@ def note_arrival(signum: int) -> bool:
     return first
 
 
+def name_command(name: str) -> None:
+    """The subcommand that runs (``fggrl dips``): the line of a stop signal names it."""
+    global _command
+    _command = name
+
+
 def _exit_now(signum, frame) -> None:
     if _arrived is not None:  # a command is already stopping (or has stopped) on an earlier signal
         return
@@ -148,7 +155,7 @@ def _exit_now(signum, frame) -> None:
         sys.stdout.flush()  # what the command printed before the signal
     except Exception:  # noqa: BLE001 - a closed or broken stdout: the code and the line still go out
         pass
-    os.write(2, f"fggrl: stopped by {name}\n".encode())
+    os.write(2, f"{_command}: stopped by {name}\n".encode())
     os._exit(128 + signum)
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from fggrl.audit.check import setup_of
 from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
-from fggrl.errors import FggrlError
+from fggrl.errors import FggrlError, Verdict
 from fggrl.log import topics as T
 from fggrl.log.errors import NotALogFile
 from fggrl.model.state import fmt
@@ -243,7 +243,7 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     real = recorded_backend != "sim"
     survey = survey_of(contents.messages, real)
     if survey.steps == 0:
-        raise FggrlError(f"{contents.path}: the log holds no step; nothing to replay")
+        raise Verdict(f"{contents.path}: the log holds no step; nothing to replay (check fails it alike)")
     writer = ComparingWriter(_compared(messages_again(), real), real, contents.complete and not survey.halted)
     recorder = Recorder(writer)
     robot = PlaybackRobot(survey.falls, SimBackend(setup.tables)) if real else SimBackend(setup.tables, events=recorder)

@@ -8,16 +8,17 @@ import time
 from pathlib import Path
 
 from fggrl import arguments as A
-from fggrl.errors import FggrlError, UsageError
+from fggrl.errors import VERDICT, FggrlError, UsageError, Verdict
 from fggrl.commands import DEFAULT_SEED
 from fggrl.signals import describe, stop_on_signals
 from fggrl.view import LIVE_ADDRESS
 
 
-class RunStopped(FggrlError):
-    """The run was interrupted or failed; its log holds everything up to there."""
+class RunStopped(Verdict):
+    """The run was interrupted (exit 128 + the signal) or stopped by a fault (VERDICT); its log holds everything
+    up to there."""
 
-    def __init__(self, message: str, exit_code: int = 1):
+    def __init__(self, message: str, exit_code: int = VERDICT):
         super().__init__(message)
         self.exit_code = exit_code
 

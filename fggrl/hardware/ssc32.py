@@ -15,7 +15,7 @@ import re
 from dataclasses import dataclass
 from typing import Iterable, Mapping
 
-from fggrl.errors import FggrlError
+from fggrl.errors import Verdict
 
 CR = b"\r"
 PULSE_RANGE_US = (500, 2500)
@@ -27,7 +27,7 @@ STATUS = b"Q\r"
 DONE, MOVING = b".", b"+"
 
 
-class ProtocolError(FggrlError):
+class ProtocolError(Verdict):
     """A command that would be malformed or out of limits, or a reply that is not what the board sends."""
 
 

@@ -27,8 +27,6 @@ LEGACY_FORMAT = "1"  # what a log without the log_format key is: it was written 
 class LogFormatError(LogError):
     """A log of a format this fggrl does not read, or cannot upgrade: a user input error."""
 
-    exit_code = 2
-
 
 def log_format(metadata: dict[str, str]) -> str:
     """The format of a log, from its fggrl metadata."""

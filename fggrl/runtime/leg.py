@@ -9,14 +9,14 @@ from __future__ import annotations
 
 from typing import Callable
 
-from fggrl.errors import FggrlError
+from fggrl.errors import Verdict
 from fggrl.model.stepping import leg_move_name
 from fggrl.runtime.registry import Registry
 
 LEG = Registry("leg", "one leg: leg-states 0 (return) and 1..5 (support), moves of one iteration (section 2)")
 
 
-class MoveRefused(FggrlError):
+class MoveRefused(Verdict):
     """A commanded leg move that the leg machine's guards refuse: a bug in whoever commanded it."""
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from fggrl.backends.base import Iteration, RobotBackend
 from fggrl.episode import Setup, StepRecord
-from fggrl.errors import FggrlError
+from fggrl.errors import Verdict
 from fggrl.fsg import NotGood
 from fggrl.learning import INITIAL, Selector, UtilityTable, reward_eq1, reward_eq5, reward_stood_five
 from fggrl.log import topics
@@ -32,7 +32,7 @@ from fggrl.specs.learning import FiveLeggedStart
 SUPERVISOR = Registry("supervisor", "the robot: iteration cycle, speed command, five-legged cycle (sections 4-5)")
 
 
-class MachineStuck(FggrlError):
+class MachineStuck(Verdict):
     """No transition of the supervisor fits: the machine definition misses a case."""
 
 

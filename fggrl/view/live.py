@@ -35,12 +35,8 @@ _encode = json.JSONEncoder(separators=(",", ":"), default=lambda v: v.tolist()).
 
 
 class LiveError(FggrlError):
-    """The live view cannot start: a port in use, no foxglove-sdk (``busy``: the port is taken, a user error)."""
-
-    def __init__(self, message: str, busy: bool = False):
-        super().__init__(message)
-        self.busy = busy
-        self.exit_code = 2 if busy else 1
+    """The live view cannot start: a port in use, an address not of this machine, no foxglove-sdk (exit 2: the
+    command was asked for a live view it cannot have, and does not start without it)."""
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -59,20 +55,13 @@ def parse_address(text: str) -> tuple[str, int]:
 def open_live(address: str | None, name: str = "fggrl") -> LiveView | None:
     """The live view of a command's ``--live [HOST:PORT]``, or None without it (``fggrl run``, ``fggrl robot-study``).
 
-    A port in use, or no foxglove-sdk, raises LiveError (one line: the command does not start); any
-    other trouble (an address not of this machine) is a one-line warning and the command goes on
-    without the live view. Where to connect is said on stderr.
+    A port in use, an address not of this machine, or no foxglove-sdk raises LiveError (one line: the
+    command does not start, as for any other option it cannot honour). Where to connect is said on stderr.
     """
     if address is None:
         return None
     host, port = parse_address(address)
-    try:
-        live = LiveView(host, port, name=name)
-    except LiveError as e:
-        if e.busy or "foxglove-sdk" in str(e):
-            raise
-        print(f"warning: {e}; running without the live view", file=sys.stderr)
-        return None
+    live = LiveView(host, port, name=name)
     print(f"live view: {live.url} (Foxglove: Open connection, Foxglove WebSocket)", file=sys.stderr)
     return live
 
@@ -95,9 +84,8 @@ class LiveView:
         try:
             self.relay = Relay(host, port)
         except OSError as e:
-            busy = e.errno == errno.EADDRINUSE
-            problem = "the port is in use" if busy else (e.strerror or str(e))
-            raise LiveError(f"cannot serve the live view on {host}:{port}: {problem}", busy=busy) from None
+            problem = "the port is in use" if e.errno == errno.EADDRINUSE else (e.strerror or str(e))
+            raise LiveError(f"cannot serve the live view on {host}:{port}: {problem}") from None
         try:
             self._server = foxglove.start_server(name=name, host="127.0.0.1", port=0, context=self._context,
                                                  message_backlog_size=BACKLOG, server_listener=_listener(self))
