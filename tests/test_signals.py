@@ -215,7 +215,8 @@ def test_a_command_with_workers_stops_them_all_on_a_signal(case):
             proc.communicate()
     assert proc.returncode == 128 + signum, err
     name = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
-    assert last_line(err.decode()) == f"fggrl {argv[0]}: stopped by {name}"
+    command = " ".join(argv[:2] if not argv[1].startswith("-") else argv[:1])  # the subcommand, as it names itself
+    assert last_line(err.decode()) == f"fggrl {command}: stopped by {name}"
     deadline = time.monotonic() + 5
     while session_processes(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.05)  # a worker killed a moment ago may still be leaving

@@ -40,6 +40,7 @@ EXECUTORS = ("local", "dask")
 CONNECT_TIMEOUT = "5s"  # how long to try to reach a Dask scheduler
 IN_FLIGHT = 4  # chunks submitted ahead per worker
 END_WAIT = 2.0  # seconds a stopped pool's worker has to end on SIGTERM before it is killed
+POLL = 0.2  # seconds between two looks, by a command waiting on its pool, at whether a stop signal came
 PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies (Linux)
 
 
@@ -84,6 +85,12 @@ def stop_workers(pool) -> None:
         if p.exitcode is None:
             p.kill()
             p.join()
+    # a worker ended while it sent a result leaves part of a message in the result pipe, and the pool's thread
+    # waits in its read for the rest for ever (the workers dead, this process holds the pipe's other end):
+    # with that end closed too, the read ends (EOF), the thread marks the pool broken, and shutdown returns
+    writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+    if writer is not None:
+        writer.close()
     pool.shutdown(wait=True)  # the pool marks the work not done as broken (cancelling it here races with that)
 
 
@@ -102,7 +109,31 @@ def _pool_class():
             if timeout is not None or chunksize != 1:
                 return super().map(fn, *iterables, timeout=timeout, chunksize=chunksize)
             futures = [self.submit(fn, *args) for args in zip(*iterables)]
-            return (f.result() for f in futures)
+            return (self.result(f) for f in futures)
+
+        def result(self, future):
+            """``future.result()``, looking every POLL seconds whether a stop signal ended the workers: the
+            command then stops, whether or not the pool's own thread has noticed (it may be stuck: stop_workers)."""
+            from concurrent.futures import TimeoutError
+
+            while True:
+                if self.stopped is not None:
+                    raise Terminated(self.stopped)
+                try:
+                    return future.result(POLL)
+                except TimeoutError:
+                    continue
+
+        def first_done(self, futures) -> set:
+            """The futures of ``futures`` that are done, once one is, looking for a stop signal as ``result``."""
+            from concurrent.futures import FIRST_COMPLETED, wait
+
+            while True:
+                if self.stopped is not None:
+                    raise Terminated(self.stopped)
+                finished, _ = wait(futures, POLL, return_when=FIRST_COMPLETED)
+                if finished:
+                    return finished
 
         def _spawn_process(self):
             if self.stopped is not None:
@@ -298,8 +329,6 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
         for t in tasks:
             done(t, run_chunk(keys[t.point], payloads[t.point], t.start, t.seeds))
         return
-    from concurrent.futures import FIRST_COMPLETED, wait
-
     # fork is fastest (the workers inherit the imports); never fork a process that runs threads
     method = "fork" if hasattr(os, "fork") and threading.active_count() == 1 else "spawn"
     if machines is None:  # compile (or load) the kernel once here: forked workers inherit it, spawned ones
@@ -315,8 +344,7 @@ def _local(setups: list[Setup], tasks: Iterator[Task], jobs: int, done: Callable
             if t is not None:
                 running[pool.submit(run_chunk, keys[t.point], payloads[t.point], t.start, t.seeds)] = t
             while running and (t is None or len(running) >= IN_FLIGHT * jobs):
-                finished, _ = wait(running, return_when=FIRST_COMPLETED)
-                for f in finished:
+                for f in pool.first_done(running):
                     done(running.pop(f), f.result())
 
 

@@ -3,39 +3,22 @@
 Episode i of a run with seed S uses ``fggrl.rng.episode_seed(S, i)`` and the chunks are folded in
 episode order, so a count depends on the setup, the episodes and the seed only, never on ``jobs``.
 
-The workers ignore Ctrl-C and SIGHUP (the terminal sends them to the whole process group: the search
-decides, in one place, how to stop) and die with the search: on SIGTERM it terminates them, and if it
-is killed outright (SIGKILL) the kernel kills them too (Linux ``PR_SET_PDEATHSIG``), so no worker is
-ever left running trials on its own.
+The workers are a ``fggrl.batch.runner.worker_pool``, as every pool of fggrl: they leave Ctrl-C and SIGHUP
+to the search (a terminal sends them to the whole process group: the search decides, in one place, how to
+stop), a stop signal to the search alone ends them and the search stops at its next wait on them, and if
+the search is killed outright (SIGKILL) the kernel ends them too (Linux ``PR_SET_PDEATHSIG``), so no worker
+is ever left running trials on its own.
 """
 
 from __future__ import annotations
 
-import ctypes
-import multiprocessing
 import os
-import signal
-import sys
 import threading
+from contextlib import ExitStack
 
 from fggrl.batch import runner
 from fggrl.batch.summary import Tally
 from fggrl.episode import Setup
-
-_PR_SET_PDEATHSIG = 1
-_BLOCKED = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
-
-
-def _worker_init() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGHUP, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        try:
-            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
-        except (OSError, AttributeError):
-            pass
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _BLOCKED)  # blocked by the parent across the fork
 
 
 class EpisodePool:
@@ -44,17 +27,14 @@ class EpisodePool:
     def __init__(self, jobs: int, setup: Setup | None = None):
         self.jobs = runner.cap_jobs(jobs)
         self._pool = None
+        self._stack = ExitStack()
         if self.jobs > 1:
             from fggrl.kernel.run import load_compiled
 
             if setup is not None:
                 load_compiled(setup)  # compile (or load) the kernel once, here: the workers find it
             method = "fork" if hasattr(os, "fork") and threading.active_count() == 1 else "spawn"
-            old = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)  # no signal inside a half-made worker
-            try:
-                self._pool = multiprocessing.get_context(method).Pool(self.jobs, initializer=_worker_init)
-            finally:
-                signal.pthread_sigmask(signal.SIG_SETMASK, old)
+            self._pool = self._stack.enter_context(runner.worker_pool(self.jobs, method=method))
 
     def tallies(self, setups: list[Setup], episodes: int, seed: int) -> list[Tally]:
         """``episodes`` episodes of run seed ``seed`` of each setup, one Tally per setup."""
@@ -65,10 +45,7 @@ class EpisodePool:
         if self._pool is None:
             results = [runner.run_chunk(*a) for a in args]
         else:
-            pending = self._pool.starmap_async(runner.run_chunk, args, chunksize=1)
-            while not pending.ready():  # a short wait at a time: a signal is handled at once
-                pending.wait(0.2)
-            results = pending.get()
+            results = list(self._pool.map(runner.run_chunk, *zip(*args)))  # a stop signal is seen at once
         out = [Tally.of(s) for s in setups]
         for t, summaries in zip(tasks, results):  # tasks come in episode order within each setup
             for s in summaries:
@@ -76,23 +53,13 @@ class EpisodePool:
         return out
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
-            self._pool = None
-
-    def terminate(self) -> None:
-        """Stop the workers now (SIGTERM each), and wait until they are gone."""
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
+        """Let the workers finish and end (a stop signal that came meanwhile raises Terminated here)."""
+        self._pool = None
+        self._stack.close()
 
     def __enter__(self) -> "EpisodePool":
         return self
 
     def __exit__(self, kind, exc, tb) -> None:
-        if kind is None:
-            self.close()
-        else:
-            self.terminate()
+        self._pool = None
+        self._stack.__exit__(kind, exc, tb)
