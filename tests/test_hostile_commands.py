@@ -6,6 +6,7 @@ shared types of fggrl.arguments); values in files when the file is loaded (machi
 
 import os
 import re
+import sys
 import time
 from pathlib import Path
 
@@ -226,3 +227,95 @@ def test_two_storages_in_one_folder_with_one_search_spec_keep_their_own_trials(t
     assert (tmp_path / "a.db.trials.csv").read_text() == first and len(first.splitlines()) == 2
     assert len((tmp_path / "b.db.trials.csv").read_text().splitlines()) == 3
     assert not (tmp_path / "trials.csv").exists()
+
+
+# --- SIGINT to a pool command's main process alone (kill -INT PID, as timeout sends it) --------------------
+
+TABLE1 = SPECS_DIR / "experiments" / "paper-table1.toml"
+SEARCH = (f'name = "sig"\nexperiment = "{TABLE1}"\n[screening]\nepisodes = [30, 60]\n'
+          '[confirmation]\ntop = 1\nreplicates = 1\nepisodes = 10\nseed = 50\n[sampler]\nstartup_trials = 4\n'
+          'batch = 4\n[space]\n"learning.readings.p_u" = ["mean", "sum-capped", "max"]\n'
+          '"learning.readings.draw" = ["proportional", "greedy"]\n')
+POOL_COMMANDS = {  # name: (command line, tries); FGGRL_SIGNAL_TRIES=N gives every command N tries
+    "montecarlo": (["montecarlo", "--episodes", "20000"], 10),
+    "sweep": (["sweep", SWEEP, "--episodes", "2000", "--out", "sweep"], 10),
+    "robot-study": (["robot-study", "--backend", "sim", "--episodes", "2000"], 10),
+    "benchmark-faults": (["benchmark", "faults", "--episodes", "2000"], 10),
+    "physics-compare": (["physics", "compare", "--samples", "4000"], 10),
+    "benchmark-agents": (["benchmark", "agents", "--agents", "q-learning", "--seeds", "40", "--steps", "50000"], 4),
+    "search": (["search", "sig.toml", "--trials", "40", "--storage", "sqlite:///s.db"], 4),  # 3 s to start each
+}
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("command", POOL_COMMANDS)
+def test_sigint_to_the_main_process_alone_stops_a_pool_command(command, tmp_path):
+    """Each try (tests/signal_tries.py, a fork of one warm process) signals the command at another moment once
+    its two workers run: it must end with 130 and its one line, within 30 s, its workers gone with it."""
+    import json
+    import subprocess
+
+    if command == "physics-compare":
+        pytest.importorskip("mujoco")
+    argv, tries = POOL_COMMANDS[command]
+    tries = int(os.environ.get("FGGRL_SIGNAL_TRIES", tries))
+    (tmp_path / "sig.toml").write_text(SEARCH)
+    script = Path(__file__).with_name("signal_tries.py")
+    done = subprocess.run([sys.executable, str(script), str(tries), "0", *map(str, argv), "--jobs", "2"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120 + 40 * tries)
+    results = [json.loads(line) for line in done.stdout.splitlines()]
+    assert len(results) == tries, done.stderr
+    name = "fggrl " + command.replace("benchmark-", "benchmark ").replace("physics-", "physics ")
+    for r in results:
+        assert r["code"] == 130, r  # None: it hung, and was killed after 30 s
+        assert r["last"].startswith(f"{name}: stopped by Ctrl-C") and not r["traceback"], r
+        assert r["workers"] >= 2 and r["orphans"] == [], r
+
+
+CUT_OFF = """
+import os, struct, sys, time
+from fggrl.batch.runner import worker_pool
+from fggrl.signals import exit_at_once
+
+def cut_off(i):
+    if i == 0:  # as a worker ended while it sends a result: a message's length, then part of it
+        os.write(pool._result_queue._writer.fileno(), struct.pack("!i", 1 << 20) + b"part of a result")
+    print(i, flush=True)
+    time.sleep(60)
+
+exit_at_once()
+try:
+    with worker_pool(2, method="fork") as pool:
+        list(pool.map(cut_off, range(2)))
+except KeyboardInterrupt:
+    print("stopped", file=sys.stderr)
+    sys.exit(130)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork")
+def test_sigint_after_a_worker_was_cut_off_while_it_sent_a_result(tmp_path):
+    """The hang of issue 28, made certain: a result pipe holding part of a message, whose rest the pool's own
+    thread would wait for, for ever, once the workers are ended (this process holds the pipe's other end)."""
+    import signal
+    import subprocess
+
+    p = subprocess.Popen([sys.executable, "-c", CUT_OFF], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert sorted([p.stdout.readline(), p.stdout.readline()]) == ["0\n", "1\n"]  # both workers at work
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            for child in children_of(p.pid):
+                os.kill(child, 9)
+            p.kill()
+            p.communicate()
+    assert p.returncode == 130 and err.strip() == "stopped", err
+
+
+def children_of(pid: int) -> list[int]:
+    try:
+        return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
