@@ -54,6 +54,16 @@ port = bounded(0, MAX_PORT, "port")
 leg = bounded(1, 6, "leg")  # legs are numbered 1..6 (section 2)
 
 
+class DistinctLegs(argparse.Action):
+    """A repeatable leg option (``--deficient 1 --deficient 3``): each leg once; one named twice is refused."""
+
+    def __call__(self, parser, namespace, value, option_string=None):
+        legs = list(getattr(namespace, self.dest, None) or [])
+        if value in legs:
+            raise argparse.ArgumentError(self, f"leg {value} is named twice")
+        setattr(namespace, self.dest, [*legs, value])
+
+
 def split_address(text: str, default_host: str = "127.0.0.1") -> tuple[str, int]:
     """``HOST:PORT``, ``[IPV6]:PORT``, ``:PORT`` or ``PORT`` -> (host, port); ArgumentTypeError otherwise."""
     if text.startswith("["):
@@ -69,6 +79,23 @@ def split_address(text: str, default_host: str = "127.0.0.1") -> tuple[str, int]
         return host or default_host, whole_number(number, 0, MAX_PORT)
     except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f"expected HOST:PORT with a port 0..{MAX_PORT}, got {text!r}") from None
+
+
+def serial_port(text: str) -> str:
+    """The argparse type of a serial port: a device (/dev/ttyUSB0) or a pyserial URL, whose HOST:PORT is
+    checked here for socket:// and rfc2217:// as every address is (pyserial's own message is garbled)."""
+    scheme, sep, rest = text.partition("://")
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a port, e.g. /dev/ttyUSB0 or socket://127.0.0.1:47007")
+    if sep and scheme in ("socket", "rfc2217"):
+        host_port = rest.split("?", 1)[0]
+        if not host_port.rpartition(":")[0]:
+            raise argparse.ArgumentTypeError(f"expected {scheme}://HOST:PORT, got {text!r}")
+        try:
+            split_address(host_port)
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+    return text
 
 
 def address(text: str) -> str:

@@ -49,7 +49,7 @@ def test_files_that_are_not_logs(tmp_path, capsys, content, expect):
     bad.write_bytes(content)
     for argv in (["check", str(bad)], ["log", "info", str(bad)], ["replay", str(bad)]):
         code, out, err = run(capsys, *argv)
-        assert code == 1 and expect in err and len(err.strip().splitlines()) == 1
+        assert code == 2 and expect in err and len(err.strip().splitlines()) == 1  # the input, not a verdict
 
 
 def test_an_mcap_file_from_another_program(tmp_path, capsys):
@@ -69,4 +69,4 @@ def test_an_mcap_file_from_another_program(tmp_path, capsys):
 
 def test_a_missing_log(tmp_path, capsys):
     code, _, err = run(capsys, "check", str(tmp_path / "nope.mcap"))
-    assert code == 1 and "no such file" in err
+    assert code == 2 and "no such file" in err

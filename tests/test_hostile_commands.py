@@ -103,6 +103,17 @@ SIZES = {  # name: (argv, option)
     "run-live-unbracketed-ipv6": (["run", "--live", "::1:8765", "--no-plot"], "brackets"),
     "robot-study-live-port-plus": (["robot-study", "--live", ":+8765"], "--live"),
     "state-deficient-leg-7": (["state", "3-0-3-0-3-3", "--deficient", "7"], "--deficient"),
+    "state-deficient-leg-1-twice": (["state", "3-0-3-0-3-3", "--deficient", "1", "--deficient", "1"],
+                                    "leg 1 is named twice"),
+    "physics-deficient-leg-2-twice": (["physics", "compare", "--deficient", "2", "--deficient", "2"],
+                                      "leg 2 is named twice"),
+    "montecarlo-min-utility-minus-1": (["montecarlo", "--set", "learning.utilities.min_utility=-1"],
+                                       "utilities.min_utility"),
+    "run-port-with-the-sim-backend": (["run", "--port", "/dev/ttyUSB0", "--steps", "1", "--no-plot"],
+                                      "--backend sim"),
+    "run-serial-port-99999": (["run", "--backend", "serial", "--port", "socket://127.0.0.1:99999", "--steps", "1",
+                               "--no-plot"], "--port"),
+    "run-serial-port-empty": (["run", "--backend", "serial", "--port", "", "--steps", "1", "--no-plot"], "--port"),
 }
 
 
@@ -133,11 +144,11 @@ def test_jobs_1000_is_capped_at_the_cpus(capsys):
 
 def test_live_on_ipv6_loopback_prints_a_url(tmp_path, capsys):
     pytest.importorskip("foxglove")
-    assert main(["run", "--steps", "1", "--no-plot", "--out", str(tmp_path / "r.mcap"), "--live", "[::1]:0"]) == 0
+    code = main(["run", "--steps", "1", "--no-plot", "--out", str(tmp_path / "r.mcap"), "--live", "[::1]:0"])
     err = capsys.readouterr().err
-    if "warning:" in err:
+    if code == 2 and "cannot serve the live view" in err:
         pytest.skip(f"no IPv6 loopback here: {err.strip()}")
-    assert re.search(r"live view: ws://\[::1\]:\d+ ", err), err
+    assert code == 0 and re.search(r"live view: ws://\[::1\]:\d+ ", err), err
 
 
 # --- files that are not what the option names --------------------------------------------------------------
@@ -319,3 +330,58 @@ def children_of(pid: int) -> list[int]:
         return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
     except OSError:
         return []
+
+
+# --- the L findings of issue 28 ---------------------------------------------------------------------------
+
+def test_state_of_a_zero_margin_is_not_minus_zero(capsys):
+    assert main(["state", "3-0-3-0-3-3", "--deficient", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "margin 0 cm" in out and "-0" not in out
+
+
+def test_serial_run_with_a_hardware_spec_whose_physics_table_is_broken(tmp_path, capsys):
+    """A hardware file is good or refused whole, whichever robot drives it (mujoco refused it; serial did not)."""
+    text = (SPECS_DIR / "ea308-hardware.toml").read_text()
+    assert "\n[physics]\n" in text
+    bad = tmp_path / "hw.toml"
+    bad.write_text(text.replace("\n[physics]\n", "\n[physics]\nbogus_key = 1\n", 1))
+    out = tmp_path / "run.mcap"
+    for backend in (["serial", "--dry-run"], ["mujoco"]):
+        if backend == ["mujoco"]:
+            pytest.importorskip("mujoco")
+        refused(capsys, ["run", "--backend", *backend, "--hardware", bad, "--steps", "1", "--no-plot", "--out", out],
+                str(bad), "physics.bogus_key")
+        assert not out.exists()
+
+
+def test_live_view_on_an_address_not_of_this_machine_stops_the_run_as_a_port_in_use_does(tmp_path, capsys):
+    pytest.importorskip("foxglove")
+    out = tmp_path / "run.mcap"
+    refused(capsys, ["run", "--steps", "3", "--no-plot", "--out", out, "--live", "192.0.2.1:0"],
+            "cannot serve the live view on 192.0.2.1:0")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("module, argv", [
+    ("foxglove", ["run", "--steps", "1", "--no-plot", "--live", "127.0.0.1:0"]),
+    ("pyarrow", ["log", "export", "--topic", "/fggrl/step", "--format", "parquet", "-o", "steps.parquet"]),
+], ids=["live", "parquet"])
+def test_a_missing_extra_is_a_usage_error_like_the_others(module, argv, short_log, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setitem(sys.modules, module, None)  # import fails: as if the extra were not installed
+    if argv[0] == "run":
+        argv = [*argv, "--out", str(tmp_path / "run.mcap")]
+    else:
+        argv = [*argv, str(short_log)]
+    line = refused(capsys, argv, "pip install 'fggrl[")
+    assert not (tmp_path / "run.mcap").exists() and not (tmp_path / "steps.parquet").exists(), line
+
+
+def test_check_of_a_missing_log_is_an_input_error_not_a_verdict(tmp_path, capsys):
+    refused(capsys, ["check", tmp_path / "nope.mcap"], "no such file")
+
+
+def test_init_into_a_folder_it_cannot_use_is_a_usage_error(tmp_path, capsys):
+    (tmp_path / "specs").write_text("a file where the folder goes\n")
+    refused(capsys, ["init", tmp_path, "--force"], "fggrl init: ")

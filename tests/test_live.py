@@ -194,12 +194,12 @@ def test_a_port_in_use_stops_the_run_before_it_starts(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_an_address_not_of_this_machine_is_a_warning_and_the_run_goes_on(tmp_path, capsys):
+def test_an_address_not_of_this_machine_stops_the_run_before_it_starts(tmp_path, capsys):
     out = tmp_path / "run.mcap"
-    assert main(["run", "--steps", "3", "--no-plot", "--out", str(out), "--live", "192.0.2.1:0"]) == 0
+    assert main(["run", "--steps", "3", "--no-plot", "--out", str(out), "--live", "192.0.2.1:0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("warning:") and "without the live view" in err[0]
-    assert read_log(out).complete
+    assert len(err) == 1 and "cannot serve the live view on 192.0.2.1:0" in err[0]
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("text, address", [("127.0.0.1:8765", ("127.0.0.1", 8765)), (":9000", ("127.0.0.1", 9000)),

@@ -18,7 +18,7 @@ def add_parsers(sub) -> None:
                    help="speed of the sampled transitions P -> Q (default 1)")
     c.add_argument("--transitions", type=A.bounded(0, A.MAX_SAMPLES), default=500,
                    help="number of sampled transitions P -> Q played in their phases (default 500; 0: none)")
-    c.add_argument("--deficient", type=A.leg, action="append", default=[], metavar="LEG",
+    c.add_argument("--deficient", type=A.leg, action=A.DistinctLegs, default=[], metavar="LEG",
                    help="a leg that never supports (held lifted; repeatable)")
     c.add_argument("--robots", type=A.bounded(1, A.MAX_ROBOTS), metavar="N",
                    help="stand every sample on N robots drawn within the spec's [physics.tolerances] "
@@ -119,7 +119,8 @@ def run_compare(args) -> int:
             out["transitions"] = {"speed": args.speed, **moves.as_dict(), "seconds": round(t2 - t1, 3)}
         print(json.dumps(out))
         return 0
-    deficient = f", legs {args.deficient} deficient" if args.deficient else ""
+    deficient = f", leg{'s' if len(args.deficient) > 1 else ''} {', '.join(map(str, args.deficient))} deficient" \
+        if args.deficient else ""
     robots = f"{args.robots} robots drawn within the spec's tolerances" if args.robots else "the nominal robot"
     lines = _table(f"{states.samples:,} states stood and settled {phys.settle_s:g} s in physics on {robots}{deficient} "
                    f"({t1 - t0:.1f} s on {jobs} processes):", states)

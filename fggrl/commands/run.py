@@ -37,7 +37,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--progress", action="store_true", help="show progress on stderr even when it is not a terminal")
     p.add_argument("--backend", choices=("sim", "serial", "mujoco"), default="sim",
                    help="the robot: the model's geometry, a serial robot, or MuJoCo physics (default: sim)")
-    p.add_argument("--port", help="serial backend: the port (/dev/ttyUSB0, socket://host:port, ...)")
+    p.add_argument("--port", type=A.serial_port,
+                   help="serial backend: the port (/dev/ttyUSB0, socket://host:port, ...)")
     p.add_argument("--dry-run", action="store_true", help="serial backend: print the commands, touch no port")
     p.add_argument("--hardware", help="hardware spec: the serial and mujoco robots, and the 3D scene's kinematics "
                                       "(default: specs/ea308-hardware.toml)")
@@ -149,6 +150,9 @@ def _run(args, stops) -> int:
 
     if args.dry_run and args.backend != "serial":
         raise UsageError("--dry-run prints the serial command stream: it needs --backend serial")
+    if args.port is not None and args.backend != "serial":
+        raise UsageError(f"--port {args.port}: the port of the serial robot, given with --backend {args.backend}, "
+                         "which has none (add --backend serial)")
     setup = Setup.load(args.experiment, args.robot, args.learning)
     machines = load_machines(*machine_files(args.machines)) if args.machines else load_machines()
     steps = args.steps or setup.experiment.total_steps

@@ -9,7 +9,7 @@ def add_parsers(sub) -> None:
     p = sub.add_parser("state", help="explain one state: margin, rule of neighbourhood, -1/-2 at each speed")
     p.add_argument("state", help="six leg-states, e.g. 3-0-3-0-3-3 or '[3 0 3 0 3 3]'")
     p.add_argument("--speed", help="only this speed (1-4; default: every speed)")
-    p.add_argument("--deficient", type=A.leg, action="append", default=[], metavar="LEG",
+    p.add_argument("--deficient", type=A.leg, action=A.DistinctLegs, default=[], metavar="LEG",
                    help="a leg that never supports (repeatable)")
     p.add_argument("--robot", help="robot spec (default: specs/ea308.toml)")
     p.set_defaults(func=run)
@@ -25,10 +25,10 @@ def run(args) -> int:
     speeds = (check_speed(args.speed),) if args.speed is not None else SPEEDS
     tables = build_tables(load_robot(args.robot))
     code = encode(legs)
-    margin = tables.margins_with_deficient(args.deficient)[1][code]
+    margin = tables.margins_with_deficient(args.deficient)[1][code]  # (printed + 0.0: never "-0 cm")
     stable = margin is not None and margin >= tables.robot.min_margin_cm - 1e-9
     print(f"state {fmt(legs, deficient=args.deficient)} (code {code})")
-    print(f"  margin {'no support on one side' if margin is None else f'{margin:g} cm'}"
+    print(f"  margin {'no support on one side' if margin is None else f'{margin + 0.0:g} cm'}"
           f" ({'stable' if stable else 'unstable'} at minimum {tables.robot.min_margin_cm:g} cm)")
     print(f"  rule of neighbourhood: {'satisfied' if tables.ssrn[code] else 'violated'}")
     for v in speeds:

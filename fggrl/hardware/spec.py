@@ -270,9 +270,16 @@ def hardware_from_dict(data: dict, path) -> Hardware:
 
 
 def load_hardware(path: Path | str | None = None) -> Hardware:
-    """Load and validate a hardware spec; the shipped specs/ea308-hardware.toml by default."""
+    """Load and validate a hardware spec; the shipped specs/ea308-hardware.toml by default. Its [physics]
+    table, when there, is validated too, whichever robot the command drives: a file is good or refused whole."""
     path = spec_path(path, "ea308-hardware.toml")
-    return hardware_from_dict(read_toml(path), path)
+    raw = read_toml(path)
+    hw = hardware_from_dict(raw, path)
+    if "physics" in raw:
+        from fggrl.physics.spec import physics_from_dict
+
+        physics_from_dict(raw["physics"], raw, path)
+    return hw
 
 
 __all__ = ["Hardware", "LegHardware", "Servo", "SerialSettings", "Moves", "Pose", "Switches", "VirtualSettings",

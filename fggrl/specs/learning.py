@@ -181,8 +181,9 @@ LEARNING_SCHEMA = {
         "min_state_sum": Field(float, minimum=0.0, maximum=MAGNITUDE["maximum"]),
         "learning_rate": Field(float, minimum=0.0, maximum=1.0),
         "history": Field(int, minimum=1, maximum=MAX_HISTORY, why="each step rewards every transition of the history"),
-        "min_utility": Field(float, required=False, default=0.0, **MAGNITUDE),
-        "max_utility": Field(float, required=False, default=1.0, **MAGNITUDE),
+        # utilities live in [0, 1] (section 4.1): Eq. (4) reads their mean as a probability
+        "min_utility": Field(float, required=False, default=0.0, **PROB),
+        "max_utility": Field(float, required=False, default=1.0, **PROB),
     }),
     "reward": Field({
         "slowdown": Field(float, **MAGNITUDE),
