@@ -260,7 +260,7 @@ def test_replay_of_a_log_that_grows_between_its_two_readings(chunked_log, tmp_pa
     assert "has no footer" in first and "replayed the recovered part, up to its last complete record" in first
 
 
-@pytest.mark.parametrize("seed", ["", "abc", "1.5", "-3", " 4", "\u00b2", "9" * 5000, "0x10"])
+@pytest.mark.parametrize("seed", ["", "abc", "1.5", "-3", " 4", "\u00b2", "9" * 5000, "0x10", str(10**30)])
 def test_replay_of_a_log_whose_seed_is_not_a_whole_number(short_log, tmp_path, capsys, seed):
     bad = tmp_path / "seed.mcap"
     rewrite(short_log, bad, metadata={**read_log(short_log).metadata, "seed": seed})
@@ -471,3 +471,27 @@ def test_check_of_a_log_with_no_step_fails_whatever_ended_it(short_log, tmp_path
     for log, why in ((fault, "the run's fault: "), (cut, "the file ends before it")):
         code, out, _ = run(capsys, "check", log)
         assert code == 1 and f"log: records: the log holds no step ({why}" in out and "all rules hold" not in out
+
+
+# --- metadata and records fggrl never writes --------------------------------------------------------------
+
+def test_replay_of_a_log_whose_step_7_margin_was_tampered_names_step_7(short_log, tmp_path, capsys):
+    def change(t, m):
+        if t == STEP and m["step"] == 7:
+            m = {**m, "margin": m["margin"] + 1.0}
+        return json.dumps(m).encode()
+
+    bad = tmp_path / "tampered.mcap"
+    rewrite(short_log, bad, change)
+    code, out, _ = run(capsys, "replay", bad)
+    assert code == 1 and "(step 7, /fggrl/step, field 'margin')" in out, out
+
+
+def test_a_log_naming_the_backend_quantum(short_log, tmp_path, capsys):
+    bad = tmp_path / "quantum.mcap"
+    rewrite(short_log, bad, metadata={**read_log(short_log).metadata, "backend": "quantum"})
+    code, out, _ = run(capsys, "check", bad)
+    assert code == 1 and "log: specs: the log names the backend 'quantum', not one of fggrl's" in out
+    code, out, _ = run(capsys, "log", "info", bad)
+    assert code == 0 and "'quantum': NOT a backend of fggrl" in out
+    assert "backend 'quantum'" in refused(capsys, 2, "replay", bad)

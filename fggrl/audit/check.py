@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 
 from fggrl.audit.utilities import TOL, UtilityAudit
 from fggrl.episode import Setup, setup_from_texts
-from fggrl.errors import FggrlError
+from fggrl.backends import BACKENDS
+from fggrl.errors import FggrlError, one_line
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.reader import Undecodable
@@ -25,7 +26,7 @@ from fggrl.model.state import INITIAL_STATE, encode, fmt
 from fggrl.model.stepping import leg_move_name, touchdown_of
 
 RULES = {
-    "specs": "the specs the log stores load, and every number in them is finite",
+    "specs": "the specs the log stores load, every number in them is finite, and the backend it names is fggrl's",
     "readable": "every record of the log can be read: a damaged record is named by topic and byte, and the audit "
                 "goes on after it",
     "schema": "every record fits its topic's schema (fggrl.log.topics)",
@@ -145,7 +146,11 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
         return rep
     if setup.learning.readings.fall_distributes_reward:
         rep.notes.append("reading fall_distributes_reward is on: reward shares of falls are not audited")
-    audit = _LogAudit(setup, contents.metadata.get("backend", "sim") == "sim", rep)
+    backend = contents.metadata.get("backend", "sim")
+    if backend not in BACKENDS:
+        rep.violations.append(Violation(None, None, "specs", f"the log names the backend {one_line(backend)[:40]!r}, "
+                                                             f"not one of fggrl's ({', '.join(BACKENDS)})"))
+    audit = _LogAudit(setup, backend == "sim", rep)
     for topic, _, msg in contents.messages:
         if type(msg) is Undecodable:
             audit.lost(msg)

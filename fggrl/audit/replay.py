@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 from fggrl.audit.check import setup_of
 from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
-from fggrl.errors import FggrlError, Verdict
+from fggrl.arguments import MAX_SEED
+from fggrl.backends import BACKENDS
+from fggrl.errors import FggrlError, Verdict, one_line
 from fggrl.log import topics as T
 from fggrl.log.errors import NotALogFile
 from fggrl.model.state import fmt
@@ -174,6 +176,8 @@ class ComparingWriter:
         self.divergence: Divergence | None = None
 
     def write(self, topic: str, message: dict, log_time_ns: int) -> None:
+        if self.divergence is not None:  # the first one stands: a library on the way may have swallowed _Enough
+            raise _Enough
         if topic in self.skip:
             return
         replayed = (topic, 0 if self.real_robot else log_time_ns, json.loads(json.dumps(T.as_logged(topic, message))))
@@ -219,10 +223,13 @@ def seed_of(contents) -> int:
     seed = contents.metadata.get("seed")
     if seed is None:
         raise FggrlError(f"{contents.path}: the log stores no seed; it cannot be replayed")
+    shown = seed if len(seed) <= 40 else seed[:40] + "..."
     if not (seed.isascii() and seed.isdigit() and len(seed) <= _MAX_SEED_DIGITS):
-        shown = seed if len(seed) <= 40 else seed[:40] + "..."
         raise NotALogFile(f"{contents.path}: the log's seed {shown!r} is not a whole number 0, 1, 2, ...: "
                           "it cannot be replayed")
+    if int(seed) > MAX_SEED:
+        raise NotALogFile(f"{contents.path}: the log's seed {shown} is beyond the seeds fggrl run takes "
+                          f"(0 to {MAX_SEED:,}): it cannot be replayed")
     return int(seed)
 
 
@@ -237,6 +244,9 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     setup = setup_of(contents)
     machines = machines_from_metadata(md, origin=contents.path)
     recorded_backend = md.get("backend", "sim")
+    if recorded_backend not in BACKENDS:
+        raise NotALogFile(f"{contents.path}: the log names the backend {one_line(recorded_backend)[:40]!r}, not one "
+                          f"of fggrl's ({', '.join(BACKENDS)}): it cannot be replayed")
     backend = backend or recorded_backend
     if recorded_backend != "sim" and backend != "sim":
         raise FggrlError(f"{contents.path}: a {recorded_backend} run can be replayed with --backend sim only")

@@ -1,1 +1,3 @@
-"""Robot backends: the simulated robot and the serial robot behind one small interface."""
+"""Robot backends: the simulated robot, the serial robot and the MuJoCo robot behind one small interface."""
+
+BACKENDS = ("sim", "serial", "mujoco")  # what ``fggrl run --backend`` takes, and a log's metadata names

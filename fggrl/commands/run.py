@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from fggrl import arguments as A
+from fggrl.backends import BACKENDS
 from fggrl.errors import VERDICT, FggrlError, UsageError, Verdict
 from fggrl.commands import DEFAULT_SEED
 from fggrl.signals import describe, stop_on_signals
@@ -35,7 +36,7 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", help="log file (default: a new timestamped file under logs/)")
     p.add_argument("--no-plot", action="store_true", help="do not write the Fig. 4-style PNG beside the log")
     p.add_argument("--progress", action="store_true", help="show progress on stderr even when it is not a terminal")
-    p.add_argument("--backend", choices=("sim", "serial", "mujoco"), default="sim",
+    p.add_argument("--backend", choices=BACKENDS, default="sim",
                    help="the robot: the model's geometry, a serial robot, or MuJoCo physics (default: sim)")
     p.add_argument("--port", type=A.serial_port,
                    help="serial backend: the port (/dev/ttyUSB0, socket://host:port, ...)")

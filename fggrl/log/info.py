@@ -32,6 +32,7 @@ def info(path) -> dict:
         "library": log.library,
         "fggrl_version": log.metadata.get("fggrl_version"),
         "seed": log.metadata.get("seed"),
+        "backend": log.metadata.get("backend"),
         "clock": log.metadata.get("clock") or _guess_clock(start),
         "metadata_keys": sorted(log.metadata),
         "attachments": [{"name": a.name, "media_type": a.media_type, "bytes": len(a.data)}
@@ -52,6 +53,16 @@ def _guess_clock(start: int | None) -> str | None:
     return None if start is None else ("logical" if start < _YEAR_2000_NS else "wall")
 
 
+def _backend(name: str | None) -> str:
+    from fggrl.backends import BACKENDS
+    from fggrl.errors import one_line
+
+    if name is None:
+        return "(none: sim, as written before the key existed)"
+    shown = one_line(name)[:40]
+    return shown if name in BACKENDS else f"{shown!r}: NOT a backend of fggrl ({', '.join(BACKENDS)})"
+
+
 def format_info(d: dict) -> str:
     """The info dict as the aligned text ``fggrl log info`` prints."""
     def when(start, span):
@@ -68,6 +79,7 @@ def format_info(d: dict) -> str:
         ("status", "complete" if d["complete"] else f"INCOMPLETE: {d['recovered']}"),
         ("written by", f"fggrl {d['fggrl_version'] or '?'} ({d['library']})"),
         ("seed", d["seed"] if d["seed"] is not None else "(none)"),
+        ("backend", _backend(d.get("backend"))),
         ("time", when(d["start_ns"], d["duration_s"])),
         ("outcome", d["outcome"] or "(no end event: the run was killed, or is still running)"),
         ("episodes", f"{d['episodes']} ({d['steps']:,} steps)"),
