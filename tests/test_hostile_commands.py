@@ -385,3 +385,53 @@ def test_check_of_a_missing_log_is_an_input_error_not_a_verdict(tmp_path, capsys
 def test_init_into_a_folder_it_cannot_use_is_a_usage_error(tmp_path, capsys):
     (tmp_path / "specs").write_text("a file where the folder goes\n")
     refused(capsys, ["init", tmp_path, "--force"], "fggrl init: ")
+
+
+@pytest.mark.parametrize("name, says", [("x" * 100_000, "at most 80 characters"), ("", "an empty one"),
+                                        (" ", "an empty one"), ("rear\nleft", "printable on one line"),
+                                        ("rear-right", "another leg's too")],
+                         ids=["100000-characters", "empty", "blank", "newline", "twice"])
+def test_a_leg_name_no_report_can_print(name, says, tmp_path, capsys):
+    text = (SPECS_DIR / "ea308.toml").read_text()
+    assert 'name = "rear-left"' in text
+    bad = tmp_path / "robot.toml"
+    bad.write_text(text.replace('name = "rear-left"', f"name = {json_string(name)}", 1))
+    refused(capsys, ["state", "3-3-3-3-3-3", "--robot", bad], str(bad), "legs[5].name" if says.startswith("another")
+            else "legs[0].name", says)
+
+
+def json_string(text: str) -> str:
+    import json
+
+    return json.dumps(text)  # a TOML basic string is a JSON string
+
+
+def test_a_robot_study_whose_paper_counts_are_not_its_episodes(tmp_path, capsys):
+    text = (SPECS_DIR / "robot-study.toml").read_text()
+    assert "\nperfect = 9\n" in text
+    bad = tmp_path / "study.toml"
+    bad.write_text(text.replace("\nperfect = 9\n", "\nperfect = 19\n", 1)
+                   .replace('"experiments/robot-study.toml"', f'"{SPECS_DIR / "experiments" / "robot-study.toml"}"'))
+    refused(capsys, ["robot-study", "--backend", "sim", "--episodes", "1", "--study", bad], str(bad),
+            "paper: the categories count 40 episodes, the study has 30")
+
+
+@pytest.mark.parametrize("option", ["experiment", "robot", "learning"])
+def test_gym_given_a_spec_that_is_not_a_path(option):
+    gymnasium = pytest.importorskip("gymnasium")
+    import fggrl.gym  # noqa: F401 - registers the environments
+
+    with pytest.raises(ValueError, match=f"{option}=123 \\(expected the path of a spec file"):
+        gymnasium.make("fggrl/FreeGait-v0", **{option: 123})
+
+
+def test_the_summary_of_a_run_past_its_experiment_shows_every_step(tmp_path, capsys):
+    from tests.conftest import SHORT_EXPERIMENT
+
+    spec = tmp_path / "short.toml"
+    spec.write_text(SHORT_EXPERIMENT.replace('"ea308.toml"', f'"{SPECS_DIR / "ea308.toml"}"')
+                    .replace('"learning.toml"', f'"{SPECS_DIR / "learning.toml"}"'))
+    assert main(["run", "--experiment", str(spec), "--seed", "4", "--steps", "47", "--no-plot", "--out",
+                 str(tmp_path / "run.mcap")]) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()]
+    assert ["E", "21-40"] == rows[4][:2] and ["E+", "41-47", "1"] == rows[5][:3], rows

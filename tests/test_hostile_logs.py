@@ -495,3 +495,20 @@ def test_a_log_naming_the_backend_quantum(short_log, tmp_path, capsys):
     code, out, _ = run(capsys, "log", "info", bad)
     assert code == 0 and "'quantum': NOT a backend of fggrl" in out
     assert "backend 'quantum'" in refused(capsys, 2, "replay", bad)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "jsonl"])
+def test_export_of_records_of_the_wrong_type_warns(short_log, tmp_path, capsys, fmt):
+    def change(t, m):
+        if t == STEP and m["step"] in (3, 9):
+            m = {**m, "margin": "abc"}
+        return json.dumps(m).encode()
+
+    bad = tmp_path / "typed.mcap"
+    rewrite(short_log, bad, change)
+    code, _, err = run(capsys, "log", "export", "--topic", STEP, "--format", fmt, "-o", tmp_path / f"s.{fmt}", bad)
+    assert code == 0 and "warning: 2 messages of /fggrl/step do not fit its schema (the first: margin: expected " \
+                         "number, got 'abc')" in err
+    code, _, err = run(capsys, "log", "export", "--topic", STEP, "--format", fmt, "-o", tmp_path / f"t.{fmt}",
+                       short_log)
+    assert code == 0 and "warning" not in err

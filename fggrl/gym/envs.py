@@ -40,6 +40,7 @@ learning spec's ``give_up``), ``info["refused"]`` is True, and the refusal count
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 
 import gymnasium
@@ -90,6 +91,10 @@ class _Walk(gymnasium.Env):
 
     def __init__(self, **options):
         _refuse_unknown(self.env_id, options, COMMON_OPTIONS + self.extra_options)
+        for name in ("experiment", "robot", "learning"):  # a spec file: a path, or None for the shipped one
+            value = options.get(name)
+            if value is not None and not isinstance(value, (str, os.PathLike)):
+                raise ValueError(f"{self.env_id}: {name}={value!r} (expected the path of a spec file, or None)")
         self.setup = Setup.load(options.get("experiment"), options.get("robot"), options.get("learning"))
         self.tables = self.setup.tables
         self.learning = self.setup.learning

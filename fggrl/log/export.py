@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterator
 
+from fggrl.errors import one_line
 from fggrl.log.errors import LogError
 from fggrl.outputs import refuse_input_as_output, replacing, write_replacing
 
@@ -57,20 +58,35 @@ def columns_of(log: LogContents, topic: str) -> list[str]:
 
 class _Unnamed:
     """Fields of a topic's messages that its schema does not name (a log not written by fggrl): counted, and
-    said in one warning, since a CSV or Parquet column is fixed before the rows (JSON Lines keeps them)."""
+    said in one warning, since a CSV or Parquet column is fixed before the rows (JSON Lines keeps them,
+    ``columns`` None). Messages whose fields are not of their schema's types (a hand-edited log) are counted
+    too and said in one warning: exported as they are, never silently."""
 
-    def __init__(self, topic: str, columns: list[str]):
-        self.topic, self.columns, self.fields, self.messages = topic, set(columns), {}, 0
+    def __init__(self, topic: str, columns: list[str] | None):
+        from fggrl.log.topics import SCHEMAS
+        from fggrl.log.validate import Validator
+
+        self.topic, self.columns, self.fields, self.messages = topic, columns and set(columns), {}, 0
+        self.validator = Validator(SCHEMAS[topic]) if topic in SCHEMAS else None  # fggrl's own topics
+        self.mistyped, self.first = 0, None
 
     def see(self, message: dict) -> None:
-        if message.keys() - self.columns:
+        if self.columns is not None and message.keys() - self.columns:
             self.messages += 1
             self.fields.update(dict.fromkeys(k for k in message if k not in self.columns))
+        if self.validator is not None:
+            wrong = [p for p in self.validator.problems(message) if "unexpected field" not in p]
+            if wrong:
+                self.mistyped += 1
+                self.first = self.first or wrong[0]
 
     def warn(self) -> None:
         if self.messages:
             print(f"warning: {self.messages} messages of {self.topic} have fields its schema does not name "
                   f"({', '.join(list(self.fields)[:5])}): left out; --format jsonl keeps them", file=sys.stderr)
+        if self.mistyped:
+            print(f"warning: {self.mistyped} messages of {self.topic} do not fit its schema (the first: "
+                  f"{one_line(self.first)[:120]}): exported as they are; fggrl check names each", file=sys.stderr)
 
 
 def _numbers(value) -> bool:
@@ -99,13 +115,15 @@ class _JsonlRows:
     """One topic as JSON Lines, a row at a time: each message whole, with its log time."""
 
     def __init__(self, log: LogContents, topic: str, out_stream):
-        self.out, self.n = out_stream, 0
+        self.out, self.n, self.unnamed = out_stream, 0, _Unnamed(topic, None)
 
     def add(self, ns: int, m: dict) -> None:
+        self.unnamed.see(m)
         self.out.write(_compact({"log_time_ns": ns, **m}) + "\n")
         self.n += 1
 
     def close(self) -> int:
+        self.unnamed.warn()
         return self.n
 
 

@@ -63,6 +63,9 @@ def _check(data: dict, path) -> None:
     for i, leg in enumerate(data["deficient_legs"]):
         if not 1 <= leg <= 6:
             raise SpecError(path, f"deficient_legs[{i}]", f"legs are numbered 1..6, got {leg}")
+    counted = sum(data["paper"].values())
+    if counted != data["episodes"]:  # [paper] categorises the paper's episodes, which ``episodes`` says (section 7)
+        raise SpecError(path, "paper", f"the categories count {counted} episodes, the study has {data['episodes']}")
 
 
 def load_study(path: Path | str | None = None) -> StudySpec:

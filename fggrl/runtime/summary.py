@@ -7,7 +7,7 @@ is not judged: its last ten steps were never taken.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from fggrl.batch.summary import cycle_start
 from fggrl.episode import Setup, StepRecord, epoch_records, epoch_succeeded, walked, walked_without_falling
@@ -55,8 +55,15 @@ def learned_cycle(records: list[StepRecord], margins) -> list[tuple[int, float |
 
 
 def summarize(records: list[StepRecord], setup: Setup) -> list[EpochSummary]:
+    """One row per epoch walked; steps past the experiment's end (``fggrl run --steps`` beyond it walk on
+    under its last epoch) get a row of their own, ``E+``, never judged (no epoch of the experiment ends there)."""
     out = []
-    for e in setup.experiment.epochs:
+    epochs = list(setup.experiment.epochs)
+    last = epochs[-1]
+    beyond = sum(r.step > last.last_step for r in records)
+    if beyond:
+        epochs.append(replace(last, name=f"{last.name}+", first_step=last.last_step + 1, steps=beyond, success=None))
+    for e in epochs:
         recs = epoch_records(records, e)
         if not recs:
             break

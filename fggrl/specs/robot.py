@@ -8,7 +8,7 @@ from fggrl.errors import SpecError
 from fggrl.model.geometry import Leg, Robot
 from fggrl.model.stepping import LANDING_RULES
 from fggrl.specs.paths import spec_path
-from fggrl.specs.schema import Field, ListOf, load
+from fggrl.specs.schema import Field, ListOf, check_name, load
 
 # Lengths in cm; the bound keeps every margin and crossing of the geometry a finite number.
 LENGTH = dict(minimum=-1e4, maximum=1e4, why="a walking robot is smaller than 100 m")
@@ -33,6 +33,11 @@ ROBOT_SCHEMA = {
 
 
 def check_consistency(data: dict, path: Path) -> None:
+    check_name(data["name"], path, "name")
+    for i, leg in enumerate(data["legs"]):
+        check_name(leg["name"], path, f"legs[{i}].name")
+        if any(other["name"] == leg["name"] for other in data["legs"][:i]):
+            raise SpecError(path, f"legs[{i}].name", f"the name {leg['name']!r} is another leg's too")
     numbers = [leg["number"] for leg in data["legs"]]
     for want in range(1, 7):
         if want not in numbers:

@@ -43,6 +43,20 @@ class Field:
     why: str = ""  # why the maximum: said when a value exceeds it
 
 
+NAME_MAX = 80  # characters of a name in a spec (a robot, a leg): it is printed in tables and figures
+
+
+def check_name(value: str, file, key: str) -> str:
+    """A name as reports print it: not empty, at most NAME_MAX characters, printable on one line."""
+    if not value.strip():
+        raise SpecError(file, key, "expected a name, got an empty one")
+    if len(value) > NAME_MAX:
+        raise SpecError(file, key, f"expected a name of at most {NAME_MAX} characters, got {len(value):,}")
+    if not value.isprintable():
+        raise SpecError(file, key, f"expected a name printable on one line, got {show(value)}")
+    return value
+
+
 @dataclass(frozen=True)
 class ListOf:
     item: Any  # a type or a dict schema
