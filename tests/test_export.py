@@ -76,7 +76,7 @@ def test_parquet_without_pyarrow_is_one_line(log_path, tmp_path, capsys, monkeyp
     monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
     capsys.readouterr()
     assert main(["log", "export", str(log_path), "--topic", T.STEP, "--format", "parquet",
-                 "-o", str(tmp_path / "x.parquet")]) == 1
+                 "-o", str(tmp_path / "x.parquet")]) == 2  # a missing extra: exit 2, as every command
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "pip install 'fggrl[parquet]'" in err[0]
 
@@ -85,7 +85,7 @@ def test_parquet_without_pyarrow_is_one_line(log_path, tmp_path, capsys, monkeyp
     (["--all", "--format", "csv"], 2),  # no --out
     (["--topic", T.STEP, "--format", "csv", "--out", "d"], 2),  # --out is for --all
     (["--topic", T.STEP, "--format", "parquet"], 2),  # parquet to a terminal
-    (["--topic", "/fggrl/nothing", "--format", "jsonl"], 1),
+    (["--topic", "/fggrl/nothing", "--format", "jsonl"], 2),
 ])
 def test_bad_export_requests_are_one_line(log_path, capsys, args, code):
     capsys.readouterr()

@@ -116,7 +116,7 @@ def test_export_to_dash_is_standard_output(log_copy, capsys, monkeypatch):
 def test_export_that_fails_leaves_the_file_it_would_replace(log_copy, capsys):
     old = log_copy.parent / "steps.csv"
     old.write_text("a good export\n")
-    err = refused(capsys, 1, "log", "export", "--topic", "/no/such/topic", "--csv", "-o", old, log_copy)
+    err = refused(capsys, 2, "log", "export", "--topic", "/no/such/topic", "--csv", "-o", old, log_copy)
     assert "no topic /no/such/topic" in err
     assert old.read_text() == "a good export\n"
     assert sorted(p.name for p in log_copy.parent.iterdir()) == ["run.mcap", "steps.csv"]  # no temporary left
@@ -151,7 +151,7 @@ def test_export_interrupted_part_way_leaves_the_file_it_would_replace(log_copy, 
 
 def test_run_out_an_existing_log(log_copy, capsys, tmp_path):
     before = log_copy.read_bytes()
-    err = refused(capsys, 1, "run", "--steps", "3", "--out", log_copy, "--no-plot")
+    err = refused(capsys, 2, "run", "--steps", "3", "--out", log_copy, "--no-plot")
     assert str(log_copy) in err and log_copy.read_bytes() == before
 
 
