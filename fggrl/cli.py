@@ -65,6 +65,10 @@ def main(argv: list[str] | None = None) -> int:
         what, code = describe(exc)
         print(f"{command}: stopped by {what}", file=sys.stderr)
         return code
+    finally:
+        from fggrl import signals
+
+        signals.name_command("fggrl")  # the command is over (a caller may run another in this process)
 
 
 def _run(args, command: str) -> int:

@@ -147,6 +147,11 @@ def name_command(name: str) -> None:
     _command = name
 
 
+def command() -> str:
+    """The subcommand that runs (``fggrl`` before the command line is read): how a notice starts its line."""
+    return _command
+
+
 def _exit_now(signum, frame) -> None:
     if _arrived is not None:  # a command is already stopping (or has stopped) on an earlier signal
         return

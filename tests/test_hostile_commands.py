@@ -435,3 +435,32 @@ def test_the_summary_of_a_run_past_its_experiment_shows_every_step(tmp_path, cap
                  str(tmp_path / "run.mcap")]) == 0
     rows = [line.split() for line in capsys.readouterr().out.splitlines()]
     assert ["E", "21-40"] == rows[4][:2] and ["E+", "41-47", "1"] == rows[5][:3], rows
+
+
+# --- every line names its subcommand ------------------------------------------------------------------------
+
+def test_an_unrecognized_argument_names_the_subcommand(capsys):
+    assert refused(capsys, ["run", "--plot", "x"]).startswith("fggrl run: unrecognized arguments: --plot x")
+    assert refused(capsys, ["log", "info", "a.mcap", "--bogus"]).startswith("fggrl log info: unrecognized arguments")
+
+
+DIPS_STOPPED = """
+import os, signal, sys
+import fggrl.batch.dips as dips
+from fggrl import cli
+
+def count_dips(*args, **kwargs):  # the command runs: Ctrl-C now (the program's at-once exit takes it)
+    os.kill(os.getpid(), signal.SIGINT)
+    signal.pause()
+
+dips.count_dips = count_dips
+sys.argv = ["fggrl", "dips", "--episodes", "5"]
+cli.console()
+"""
+
+
+def test_ctrl_c_on_dips_names_dips():
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", DIPS_STOPPED], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130 and done.stderr == "fggrl dips: stopped by Ctrl-C\n", done.stderr

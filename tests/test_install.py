@@ -59,9 +59,9 @@ def test_a_relative_spec_path_missing_here_is_the_shipped_one_said_in_one_line(i
                 "--no-plot", "--machines", "machines", "--out", "a.mcap")
     assert run.returncode == 0, run.stderr
     assert run.stderr.splitlines() == [
-        f"fggrl: specs/learning-section6.toml is not in this folder; using the shipped "
+        f"fggrl run: specs/learning-section6.toml is not in this folder; using the shipped "
         f"{shipped / 'learning-section6.toml'} (fggrl init copies it here)",
-        f"fggrl: machines is not in this folder; using the shipped {installed / 'fggrl' / 'shipped_machines'} "
+        f"fggrl run: machines is not in this folder; using the shipped {installed / 'fggrl' / 'shipped_machines'} "
         f"(fggrl init copies it here)"]
     code = ("from fggrl.episode import Setup; "
             "print(Setup.load(learning='specs/learning-section6.toml').paths['learning'])")

@@ -59,7 +59,7 @@ def test_jobs_are_capped_at_the_usable_cpus(monkeypatch, capsys):
     assert main(["montecarlo", "--episodes", "3", "--jobs", "1000", "--json"]) == 0
     captured = capsys.readouterr()
     assert '"jobs": 1' in captured.out
-    assert captured.err == "fggrl: --jobs 1000 capped at 1, the number of CPUs this process may use\n"
+    assert captured.err == "fggrl montecarlo: --jobs 1000 capped at 1, the number of CPUs this process may use\n"
     tallies = runner.run([Setup.load()], 2, 0, jobs=1000)  # the runner caps too, for library use
     assert tallies[0].episodes == 2
 

@@ -83,7 +83,9 @@ def job_count(requested: int | None, executor: str) -> int:
         return requested  # the runner refuses a count below 1 in its own words
     jobs = cap_jobs(requested)
     if jobs < requested:
-        print(f"fggrl: --jobs {requested} capped at {jobs}, the number of CPUs this process may use",
+        from fggrl.signals import command
+
+        print(f"{command()}: --jobs {requested} capped at {jobs}, the number of CPUs this process may use",
               file=sys.stderr)
     return jobs
 

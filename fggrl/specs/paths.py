@@ -45,7 +45,9 @@ def user_path(path) -> Path:
         return p  # the loader names the missing file as the user wrote it
     if str(p) not in _said and multiprocessing.parent_process() is None:  # workers stay quiet
         _said.add(str(p))
-        print(f"fggrl: {p} is not in this folder; using the shipped {shipped} (fggrl init copies it here)",
+        from fggrl.signals import command
+
+        print(f"{command()}: {p} is not in this folder; using the shipped {shipped} (fggrl init copies it here)",
               file=sys.stderr)
     return shipped
 
