@@ -126,7 +126,7 @@ def main() -> None:
         start = machine()
         two = run_search(2, args.trials)
         one = run_search(1, args.trials)
-        rows = [(OUT / f"jobs{j}" / "trials.csv").read_text() for j in (1, 2)]
+        rows = [(OUT / f"jobs{j}" / "study.db.trials.csv").read_text() for j in (1, 2)]  # each storage's CSV
         same = rows[0] == rows[1] and all(one[k] == two[k] for k in ("front", "best", "profile"))
         print(f"same front, best and profile for --jobs 1 and 2: {same}", flush=True)
         t0 = time.time()
