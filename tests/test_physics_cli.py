@@ -43,7 +43,7 @@ def test_a_spec_physics_cannot_use_is_one_line_naming_file_and_key(tmp_path, cap
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and str(path) in err and f": {key}:" in err
     assert main(["physics", "mjcf", "--hardware", str(path)]) == 2  # the same spec, the same line
-    assert capsys.readouterr().err.strip() == err
+    assert capsys.readouterr().err.strip() == err.replace("fggrl physics compare: ", "fggrl physics mjcf: ", 1)
 
 
 @pytest.mark.parametrize("argv,named", [(["--robots", "0"], "--robots"),
