@@ -66,7 +66,8 @@ def run_command(argv: list[str], err_path: str) -> None:
 
 
 def one_try(argv: list[str], delay: float) -> dict:
-    err_path = tempfile.mktemp(prefix="fggrl-signal-")
+    with tempfile.NamedTemporaryFile(prefix="fggrl-signal-", delete=False) as f:
+        err_path = f.name
     t0 = time.monotonic()
     pid = os.fork()
     if pid == 0:
