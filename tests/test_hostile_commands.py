@@ -288,8 +288,15 @@ import os, struct, sys, time
 from fggrl.batch.runner import worker_pool
 from fggrl.signals import exit_at_once
 
+FLAG = sys.argv[1]  # made by task 1 once it runs: both tasks are in workers, the pool's thread has queued both
+
 def cut_off(i):
-    if i == 0:  # as a worker ended while it sends a result: a message's length, then part of it
+    if i == 1:
+        open(FLAG, "w").close()
+    else:
+        while not os.path.exists(FLAG):
+            time.sleep(0.01)
+        # as a worker ended while it sends a result: a message's length, then part of it
         os.write(pool._result_queue._writer.fileno(), struct.pack("!i", 1 << 20) + b"part of a result")
     print(i, flush=True)
     time.sleep(60)
@@ -304,6 +311,14 @@ except KeyboardInterrupt:
 """
 
 
+def line_within(stream, seconds: float) -> str:
+    """The next line of ``stream``, or "" if none comes within ``seconds`` (a test never waits for ever)."""
+    import select
+
+    ready, _, _ = select.select([stream], [], [], seconds)
+    return stream.readline() if ready else ""
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork")
 def test_sigint_after_a_worker_was_cut_off_while_it_sent_a_result(tmp_path):
     """The hang of issue 28, made certain: a result pipe holding part of a message, whose rest the pool's own
@@ -311,9 +326,11 @@ def test_sigint_after_a_worker_was_cut_off_while_it_sent_a_result(tmp_path):
     import signal
     import subprocess
 
-    p = subprocess.Popen([sys.executable, "-c", CUT_OFF], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen([sys.executable, "-c", CUT_OFF, str(tmp_path / "flag")], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
     try:
-        assert sorted([p.stdout.readline(), p.stdout.readline()]) == ["0\n", "1\n"]  # both workers at work
+        lines = sorted([line_within(p.stdout, 60), line_within(p.stdout, 60)])
+        assert lines == ["0\n", "1\n"], lines  # both workers at work, the pipe holding part of a result
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=30)
     finally:
