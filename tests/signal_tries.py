@@ -103,7 +103,7 @@ def one_try(argv: list[str], delay: float) -> dict:
         err = f.read()
     os.unlink(err_path)
     lines = err.strip().splitlines()
-    return {"code": code, "last": lines[-1] if lines else "", "traceback": "Traceback" in err,
+    return {"code": code, "last": lines[-1] if lines else "", "traceback": err if "Traceback" in err else "",
             "workers": len(seen), "orphans": orphans, "zombies_while_stopping": len(zombies), "delay": round(delay, 3),
             "started_s": round(started, 2), "stopped_s": round(stopped, 2)}
 
@@ -129,7 +129,8 @@ HEAVY = {"search": ("fggrl.search.optimize", "fggrl.search.confirm", "fggrl.sear
 
 def main() -> None:
     tries, seed, argv = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
-    warm(argv)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # as a terminal leaves it, even if started in the
+    warm(argv)  # background (a shell's background job ignores SIGINT, and fggrl keeps an ignored signal so)
     rng = random.Random(seed)
     for _ in range(tries):
         print(json.dumps(one_try(argv, rng.uniform(0.0, 0.3))), flush=True)

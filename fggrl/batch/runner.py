@@ -103,6 +103,14 @@ def _pool_class():
 
         stopped: int | None = None  # the stop signal that ended the workers
 
+        def submit(self, fn, /, *args, **kwargs):
+            """As ProcessPoolExecutor.submit, refused once a stop signal ended the workers: the pool's thread,
+            failing the pending work as it finds them gone, must not see the table of work grow meanwhile
+            (Python 3.11: "dictionary changed size during iteration", printed by that thread)."""
+            if self.stopped is not None:
+                raise Terminated(self.stopped)
+            return super().submit(fn, *args, **kwargs)
+
         def map(self, fn, *iterables, timeout=None, chunksize=1):
             """The results in order, as ProcessPoolExecutor.map, without cancelling the rest on an error: a
             cancel racing with the pool marking its work broken makes Python 3.11 print InvalidStateError."""
