@@ -243,7 +243,7 @@ def test_two_storages_in_one_folder_with_one_search_spec_keep_their_own_trials(t
 # --- SIGINT to a pool command's main process alone (kill -INT PID, as timeout sends it) --------------------
 
 TABLE1 = SPECS_DIR / "experiments" / "paper-table1.toml"
-SEARCH = (f'name = "sig"\nexperiment = "{TABLE1}"\n[screening]\nepisodes = [30, 60]\n'
+SEARCH = (f'name = "sig"\nexperiment = "{TABLE1}"\n[screening]\nepisodes = [300, 600]\n'
           '[confirmation]\ntop = 1\nreplicates = 1\nepisodes = 10\nseed = 50\n[sampler]\nstartup_trials = 4\n'
           'batch = 4\n[space]\n"learning.readings.p_u" = ["mean", "sum-capped", "max"]\n'
           '"learning.readings.draw" = ["proportional", "greedy"]\n')
@@ -254,7 +254,8 @@ POOL_COMMANDS = {  # name: (command line, tries); FGGRL_SIGNAL_TRIES=N gives eve
     "benchmark-faults": (["benchmark", "faults", "--episodes", "2000"], 10),
     "physics-compare": (["physics", "compare", "--samples", "4000"], 10),
     "benchmark-agents": (["benchmark", "agents", "--agents", "q-learning", "--seeds", "40", "--steps", "50000"], 4),
-    "search": (["search", "sig.toml", "--trials", "40", "--storage", "sqlite:///s.db"], 4),  # 3 s to start each
+    # 3 s to start each; every try resumes the one study, which must not be done by the last
+    "search": (["search", "sig.toml", "--trials", "400", "--storage", "sqlite:///s.db"], 4),
 }
 
 

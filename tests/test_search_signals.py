@@ -35,7 +35,7 @@ def _alive(pid: int) -> bool:
 @pytest.mark.parametrize("signum, to_group, code", [(signal.SIGINT, True, 130), (signal.SIGTERM, False, 143)])
 def test_a_signal_stops_the_search_and_its_workers(tmp_path, signum, to_group, code):
     spec = tmp_path / "sig.toml"
-    spec.write_text(f'name = "sig"\nexperiment = "{TABLE1}"\n[screening]\nepisodes = [30, 60]\n'
+    spec.write_text(f'name = "sig"\nexperiment = "{TABLE1}"\n[screening]\nepisodes = [300, 600]\n'
                     '[confirmation]\ntop = 1\nreplicates = 1\nepisodes = 10\nseed = 50\n'
                     '[sampler]\nstartup_trials = 4\nbatch = 4\n[space]\n'
                     '"learning.readings.p_u" = ["mean", "sum-capped", "max"]\n'
