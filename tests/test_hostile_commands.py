@@ -312,12 +312,22 @@ except KeyboardInterrupt:
 """
 
 
-def line_within(stream, seconds: float) -> str:
-    """The next line of ``stream``, or "" if none comes within ``seconds`` (a test never waits for ever)."""
-    import select
+def lines_of(stream):
+    """``next_line(seconds)``: the next line of ``stream``, or "" if none comes within ``seconds`` (a reader
+    thread fills a queue: a test never waits for ever, and no line waits in a buffer that select cannot see)."""
+    import queue
+    import threading
 
-    ready, _, _ = select.select([stream], [], [], seconds)
-    return stream.readline() if ready else ""
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(line) for line in stream], daemon=True).start()
+
+    def next_line(seconds: float) -> str:
+        try:
+            return lines.get(timeout=seconds)
+        except queue.Empty:
+            return ""
+
+    return next_line
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork")
@@ -330,16 +340,18 @@ def test_sigint_after_a_worker_was_cut_off_while_it_sent_a_result(tmp_path):
     p = subprocess.Popen([sys.executable, "-c", CUT_OFF, str(tmp_path / "flag")], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
-        lines = sorted([line_within(p.stdout, 60), line_within(p.stdout, 60)])
+        next_line = lines_of(p.stdout)
+        lines = sorted([next_line(60), next_line(60)])
         assert lines == ["0\n", "1\n"], lines  # both workers at work, the pipe holding part of a result
         p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=30)
+        p.wait(timeout=30)  # (stdout is the reader thread's; stderr holds a line or two)
+        err = p.stderr.read()
     finally:
         if p.poll() is None:
             for child in children_of(p.pid):
                 os.kill(child, 9)
             p.kill()
-            p.communicate()
+            p.wait()
     assert p.returncode == 130 and err.strip() == "stopped", err
 
 
