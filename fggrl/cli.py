@@ -55,9 +55,10 @@ def main(argv: list[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # --help, --version, or a bad argument (said in one line)
             return exc.code if isinstance(exc.code, int) else 0
-        command = f"fggrl {args.command}"
-        from fggrl import commands, progress
+        command = args.prog  # the subcommand's: every line it prints names it (fggrl.errors)
+        from fggrl import commands, progress, signals
 
+        signals.name_command(command)
         progress.configure(json=getattr(args, "json", False), forced=getattr(args, "progress", False))
         commands.invocation[:] = sys.argv[1:] if argv is None else argv  # cited by every figure it writes
         try:
@@ -68,10 +69,14 @@ def main(argv: list[str] | None = None) -> int:
         what, code = describe(exc)
         print(f"{command}: stopped by {what}", file=sys.stderr)
         return code
+    finally:
+        from fggrl import signals
+
+        signals.name_command("fggrl")  # the command is over (a caller may run another in this process)
 
 
 def _run(args, command: str) -> int:
-    from fggrl.errors import FggrlError, one_line
+    from fggrl.errors import USAGE, FggrlError, one_line
 
     try:
         return int(args.func(args) or 0)
@@ -83,7 +88,7 @@ def _run(args, command: str) -> int:
     except OSError as exc:  # a file, folder or port the command could not use: a user's problem, not a bug
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{command}: {one_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
-        return 1
+        return USAGE
 
 
 if __name__ == "__main__":

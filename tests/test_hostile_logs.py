@@ -116,7 +116,7 @@ def test_export_to_dash_is_standard_output(log_copy, capsys, monkeypatch):
 def test_export_that_fails_leaves_the_file_it_would_replace(log_copy, capsys):
     old = log_copy.parent / "steps.csv"
     old.write_text("a good export\n")
-    err = refused(capsys, 1, "log", "export", "--topic", "/no/such/topic", "--csv", "-o", old, log_copy)
+    err = refused(capsys, 2, "log", "export", "--topic", "/no/such/topic", "--csv", "-o", old, log_copy)
     assert "no topic /no/such/topic" in err
     assert old.read_text() == "a good export\n"
     assert sorted(p.name for p in log_copy.parent.iterdir()) == ["run.mcap", "steps.csv"]  # no temporary left
@@ -151,7 +151,7 @@ def test_export_interrupted_part_way_leaves_the_file_it_would_replace(log_copy, 
 
 def test_run_out_an_existing_log(log_copy, capsys, tmp_path):
     before = log_copy.read_bytes()
-    err = refused(capsys, 1, "run", "--steps", "3", "--out", log_copy, "--no-plot")
+    err = refused(capsys, 2, "run", "--steps", "3", "--out", log_copy, "--no-plot")
     assert str(log_copy) in err and log_copy.read_bytes() == before
 
 
@@ -260,7 +260,7 @@ def test_replay_of_a_log_that_grows_between_its_two_readings(chunked_log, tmp_pa
     assert "has no footer" in first and "replayed the recovered part, up to its last complete record" in first
 
 
-@pytest.mark.parametrize("seed", ["", "abc", "1.5", "-3", " 4", "\u00b2", "9" * 5000, "0x10"])
+@pytest.mark.parametrize("seed", ["", "abc", "1.5", "-3", " 4", "\u00b2", "9" * 5000, "0x10", str(10**30)])
 def test_replay_of_a_log_whose_seed_is_not_a_whole_number(short_log, tmp_path, capsys, seed):
     bad = tmp_path / "seed.mcap"
     rewrite(short_log, bad, metadata={**read_log(short_log).metadata, "seed": seed})
@@ -359,3 +359,159 @@ def test_optimum_of_a_robot_with_a_leg_moved(tmp_path, capsys):
     for r in results:  # every state of each optimum stands on the robot given
         assert all(state_margin(edited, tuple(s)) >= edited.min_margin_cm for s in r["cycle"])
         assert r["value"] is None or r["value"] >= edited.min_margin_cm
+
+
+# --- kill -9: a log cut at any record ---------------------------------------------------------------------
+
+def plain_copy(src, out, chunk_size: int) -> Path:
+    """The log at ``src`` written again, uncompressed, in chunks of ``chunk_size`` bytes (1: a message each)."""
+    from mcap.writer import CompressionType, Writer
+
+    c = read_log(src)
+    with open(out, "wb") as f:
+        w = Writer(f, compression=CompressionType.NONE, chunk_size=chunk_size)
+        w.start(PROFILE, "hostile")
+        w.add_metadata(METADATA_NAME, dict(c.metadata))
+        channels = {}
+        for t, ns, m in c.messages:
+            if t not in channels:
+                sid = w.register_schema(c.schemas[t].get("title", t), "jsonschema", json.dumps(c.schemas[t]).encode())
+                channels[t] = w.register_channel(t, "json", sid)
+            w.add_message(channels[t], ns, json.dumps(m).encode(), ns)
+        w.finish()
+    return out
+
+
+def records(path) -> list[tuple[int, int, int]]:
+    """(opcode, start, end) of each record of the MCAP file at ``path`` (its framing only)."""
+    import struct
+
+    from mcap.opcode import Opcode
+
+    data, at, out = Path(path).read_bytes(), 8, []
+    while at + 9 <= len(data):
+        opcode, length = struct.unpack_from("<BQ", data, at)
+        out.append((opcode, at, at + 9 + length))
+        at += 9 + length
+        if opcode == Opcode.FOOTER:
+            break
+    return out
+
+
+def record_ends(path) -> list[tuple[int, int]]:
+    """(end offset, chunks so far) after each record of the MCAP file at ``path``."""
+    from mcap.opcode import Opcode
+
+    chunks, out = 0, []
+    for opcode, _, end in records(path):
+        chunks += opcode == Opcode.CHUNK
+        out.append((end, chunks))
+    return out
+
+
+def test_check_of_a_log_cut_at_every_record_of_its_last_step(three_steps, tmp_path, capsys):
+    """kill -9 leaves a log cut wherever the writer's last chunk ended; in a give-up the step record comes
+    before its last attempt's fall. Every prefix of the last step (one message per chunk, so a cut can fall
+    between any two records) passes check: what is in the file is consistent, what follows it was never
+    written."""
+    log = tmp_path / "run.mcap"
+    assert main(["run", "--experiment", str(three_steps), "--seed", "4", "--steps", "22", "--out", str(log),
+                 "--no-plot"]) == 0
+    c = read_log(log)
+    steps = [m for t, _, m in c.messages if t == STEP]
+    assert steps[-1]["source"] == "reset" and steps[-1]["falls"] == 3  # a give-up: its last fall follows its record
+    one = plain_copy(log, tmp_path / "one-message-per-chunk.mcap", chunk_size=1)
+    first = next(i for i, (t, _, m) in enumerate(c.messages) if t != STEP and m.get("step") == 22)
+    last = next(i for i, (t, _, m) in enumerate(c.messages) if t == "/fggrl/run" and m["event"] == "end")
+    data = one.read_bytes()
+    cuts = [end for end, n in record_ends(one) if first <= n <= last]
+    after_record = 0
+    for end in cuts:
+        cut = tmp_path / "cut.mcap"
+        cut.write_bytes(data[:end])
+        code, out, _ = run(capsys, "check", cut)
+        assert code == 0 and "all rules hold" in out, (end, out)
+        after_record += "of its 3 falls are in the log" in out
+    assert after_record >= 2  # the cuts between the step record and its last fall were among them
+
+
+# --- a chunk that fails its CRC ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("which", ["last", "middle"])
+def test_replay_of_a_log_with_a_chunk_that_fails_its_crc(short_log, tmp_path, capsys, which):
+    """The chunk's messages are lost: replay names the loss and never says identical; check fails the log."""
+    from mcap.opcode import Opcode
+
+    plain = plain_copy(short_log, tmp_path / "plain.mcap", chunk_size=16 * 1024)
+    chunks = [(start, end) for opcode, start, end in records(plain) if opcode == Opcode.CHUNK]
+    start, end = chunks[-1] if which == "last" else chunks[len(chunks) // 2]
+    data = bytearray(plain.read_bytes())
+    data[(start + end) // 2] ^= 0x20  # a byte of a message: the chunk's CRC no longer matches
+    bad = tmp_path / "crc.mcap"
+    bad.write_bytes(bytes(data))
+    code, out, _ = run(capsys, "replay", bad)
+    assert code == 1 and "fails its CRC check" in out and "replay identical" not in out, out
+    assert ("replay not identical: 1 damaged record lost its messages" if which == "last" else "replay differs") in out
+    code, out, _ = run(capsys, "check", bad)
+    assert code == 1 and "readable: a record cannot be read" in out
+
+
+# --- logs of no step: one verdict -------------------------------------------------------------------------
+
+def test_check_of_a_log_with_no_step_fails_whatever_ended_it(short_log, tmp_path, capsys):
+    """A run that stopped on a fault before its first step (its log untouched) and a log cut before its
+    first message get the same verdict: nothing can be said to hold (the rule 'records')."""
+    from mcap.opcode import Opcode
+
+    fault = tmp_path / "fault.mcap"
+    code, _, _ = run(capsys, "run", "--backend", "serial", "--port", tmp_path / "no-such-port", "--out", fault,
+                     "--no-plot")
+    assert code == 1 and fault.exists()
+    plain = plain_copy(short_log, tmp_path / "plain.mcap", chunk_size=1)
+    metadata = next(end for opcode, _, end in records(plain) if opcode == Opcode.METADATA)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(plain.read_bytes()[:metadata])
+    for log, why in ((fault, "the run's fault: "), (cut, "the file ends before it")):
+        code, out, _ = run(capsys, "check", log)
+        assert code == 1 and f"log: records: the log holds no step ({why}" in out and "all rules hold" not in out
+
+
+# --- metadata and records fggrl never writes --------------------------------------------------------------
+
+def test_replay_of_a_log_whose_step_7_margin_was_tampered_names_step_7(short_log, tmp_path, capsys):
+    def change(t, m):
+        if t == STEP and m["step"] == 7:
+            m = {**m, "margin": m["margin"] + 1.0}
+        return json.dumps(m).encode()
+
+    bad = tmp_path / "tampered.mcap"
+    rewrite(short_log, bad, change)
+    code, out, _ = run(capsys, "replay", bad)
+    assert code == 1 and "(step 7, /fggrl/step, field 'margin')" in out, out
+
+
+def test_a_log_naming_the_backend_quantum(short_log, tmp_path, capsys):
+    bad = tmp_path / "quantum.mcap"
+    rewrite(short_log, bad, metadata={**read_log(short_log).metadata, "backend": "quantum"})
+    code, out, _ = run(capsys, "check", bad)
+    assert code == 1 and "log: specs: the log names the backend 'quantum', not one of fggrl's" in out
+    code, out, _ = run(capsys, "log", "info", bad)
+    assert code == 0 and "'quantum': NOT a backend of fggrl" in out
+    assert "backend 'quantum'" in refused(capsys, 2, "replay", bad)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "jsonl"])
+def test_export_of_records_of_the_wrong_type_warns(short_log, tmp_path, capsys, fmt):
+    def change(t, m):
+        if t == STEP and m["step"] in (3, 9):
+            m = {**m, "margin": "abc"}
+        return json.dumps(m).encode()
+
+    bad = tmp_path / "typed.mcap"
+    rewrite(short_log, bad, change)
+    code, _, err = run(capsys, "log", "export", "--topic", STEP, "--format", fmt, "-o", tmp_path / f"s.{fmt}", bad)
+    assert code == 0 and "warning: 2 messages of /fggrl/step do not fit its schema (the first: margin: expected " \
+                         "number, got 'abc')" in err
+    code, _, err = run(capsys, "log", "export", "--topic", STEP, "--format", fmt, "-o", tmp_path / f"t.{fmt}",
+                       short_log)
+    assert code == 0 and "warning" not in err

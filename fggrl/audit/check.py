@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 
 from fggrl.audit.utilities import TOL, UtilityAudit
 from fggrl.episode import Setup, setup_of
-from fggrl.errors import FggrlError
+from fggrl.backends import BACKENDS
+from fggrl.errors import FggrlError, one_line
 from fggrl.learning import reward_stood_five
 from fggrl.log import topics as T
 from fggrl.log.reader import Undecodable
@@ -25,11 +26,12 @@ from fggrl.model.state import INITIAL_STATE, encode, fmt
 from fggrl.model.stepping import leg_move_name, touchdown_of
 
 RULES = {
-    "specs": "the specs the log stores load, and every number in them is finite",
+    "specs": "the specs the log stores load, every number in them is finite, and the backend it names is fggrl's",
     "readable": "every record of the log can be read: a damaged record is named by topic and byte, and the audit "
                 "goes on after it",
     "schema": "every record fits its topic's schema (fggrl.log.topics)",
-    "records": "a log holds steps; each step has one step record; steps come in order, none twice",
+    "records": "a log holds at least one step, whatever ended the run (a log of no step has nothing that "
+               "can hold); each step has one step record; steps come in order, none twice",
     "end": "the run's end event is last and closes exactly the step records the log holds (count and digest)",
     "leg-move": "every leg transition is a legal move at its speed (docs/design.md section 1)",
     "leg-composition": "the leg transitions of the step's last attempt compose P(n) -> P(n+1)",
@@ -136,7 +138,11 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
         return rep
     if setup.learning.readings.fall_distributes_reward:
         rep.notes.append("reading fall_distributes_reward is on: reward shares of falls are not audited")
-    audit = _LogAudit(setup, contents.metadata.get("backend", "sim") == "sim", rep)
+    backend = contents.metadata.get("backend", "sim")
+    if backend not in BACKENDS:
+        rep.violations.append(Violation(None, None, "specs", f"the log names the backend {one_line(backend)[:40]!r}, "
+                                                             f"not one of fggrl's ({', '.join(BACKENDS)})"))
+    audit = _LogAudit(setup, backend == "sim", rep)
     for topic, _, msg in contents.messages:
         if type(msg) is Undecodable:
             audit.lost(msg)
@@ -224,12 +230,18 @@ class _LogAudit:
 
     def finish(self, complete: bool) -> None:
         rep, closing = self.rep, self.closing
-        self._flush(last=True)
-        if rep.steps == 0 and (closing is None and not complete or closing and closing["event"] == "interrupted"):
-            rep.notes.append("the run stopped before its first step: there is nothing to audit")
-        elif rep.steps == 0:
-            ended = f" (the run's {closing['event']}: {closing['detail']})" if closing else ""
-            rep.violations.append(Violation(None, None, "records", f"the log holds no step{ended}: there is "
+        # a run that did not end (killed: no end event; or stopped by a signal or a fault) may have lost the records
+        # its last step writes after its step record (the fall of a give-up's last attempt): they are not asked for
+        self._flush(last=True, cut=closing is None and not complete or closing is not None
+                    and closing["event"] != "end")
+        if rep.steps == 0:  # nothing can be said to hold: the same verdict whatever ended the log so early
+            if closing is not None:
+                ended = f"the run's {closing['event']}: {closing['detail']}"
+            elif complete:
+                ended = "the file is closed without an end event"
+            else:
+                ended = "the file ends before it, with no end event: the run was killed, or the file cut"
+            rep.violations.append(Violation(None, None, "records", f"the log holds no step ({ended}): there is "
                                                                    "nothing to check"))
         if closing is not None and closing["event"] == "interrupted":
             whole = closing["steps"] if closing["steps"] is not None else rep.steps
@@ -241,8 +253,9 @@ class _LogAudit:
             rep.notes.append("the log has no end event (the run was killed or is still running): checked as far "
                              "as it goes")
 
-    def _flush(self, last: bool) -> None:
-        """Audit the gathered step; ``last``: no event follows it."""
+    def _flush(self, last: bool, cut: bool = False) -> None:
+        """Audit the gathered step; ``last``: no event follows it; ``cut``: and the run ended inside it, so the
+        records that follow its step record may be missing."""
         if self.key is None:
             return
         (episode, step), rep = self.key, self.rep
@@ -264,7 +277,7 @@ class _LogAudit:
                 same = all(r == records[0] for r in records)
                 rep.violations.append(Violation(episode, step, "records", f"{len(records)} step records"
                                                 f"{', identical' if same else ' that contradict each other'}"))
-            rep.violations += ep.step(self.group)
+            rep.violations += ep.step(self.group, rep if cut else None)
         rep.steps += bool(records)
 
 
@@ -339,8 +352,9 @@ class _EpisodeAudit:
             if rec["legs"] == "five" and not self.five:
                 self.five, self.v_cmd = True, self.exp.epoch_at(rec["step"]).speed
 
-    def step(self, events: list[tuple[str, dict]]) -> list[Violation]:
-        """Audit one step from its events, in file order."""
+    def step(self, events: list[tuple[str, dict]], cut: Report | None = None) -> list[Violation]:
+        """Audit one step from its events, in file order. ``cut``: the log ends inside this step, after its step
+        record; what the step writes after that record is judged as far as it goes (a note in ``cut`` says so)."""
         if self.stopped is not None:
             return []
         g = defaultdict(list)
@@ -446,7 +460,11 @@ class _EpisodeAudit:
                           f"{equation} of margin {reward_margin} at v={v} (commanded {vc})")
         # falls
         falls = g.get(T.FALL, [])
-        if len(falls) != rec["falls"]:
+        first = [f["attempt"] for f in falls] == list(range(1, len(falls) + 1))  # the later attempts' falls are lost
+        if cut is not None and len(falls) < rec["falls"] and first:
+            cut.notes.append(f"episode {self.episode} step {rec['step']}: {len(falls)} of its {rec['falls']} falls "
+                             "are in the log, which ends after the step record: the others were not written")
+        elif len(falls) != rec["falls"]:
             bad("five-legged", f"{len(falls)} falls recorded, the step says {rec['falls']}")
         if self.simulated:
             for f in falls:

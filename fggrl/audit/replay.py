@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 from fggrl.episode import setup_of
 from fggrl.backends.base import Outcome, RobotBackend
 from fggrl.backends.sim import SimBackend
-from fggrl.errors import FggrlError
+from fggrl.arguments import MAX_SEED
+from fggrl.backends import BACKENDS
+from fggrl.errors import FggrlError, Verdict, one_line
 from fggrl.log import topics as T
 from fggrl.log.errors import NotALogFile
 from fggrl.model.state import fmt
@@ -74,10 +76,13 @@ class ReplayReport:
     note: str | None = None
     not_replayed: dict = field(default_factory=dict)  # why -> events of the log left out of the comparison
     recorded_backend: str = "sim"  # the robot the log was recorded on
+    lost: str | None = None  # damaged records the reader skipped: their messages cannot be compared
 
     @property
     def identical(self) -> bool:
-        return self.divergence is None
+        """Every event of the log reproduced: none differs, and none was lost to damage (a log that lost
+        messages cannot be called identical to anything)."""
+        return self.divergence is None and self.lost is None
 
 
 @dataclass
@@ -173,6 +178,8 @@ class ComparingWriter:
         self.divergence: Divergence | None = None
 
     def write(self, topic: str, message: dict, log_time_ns: int) -> None:
+        if self.divergence is not None:  # the first one stands: a library on the way may have swallowed _Enough
+            raise _Enough
         if topic in self.skip:
             return
         replayed = (topic, 0 if self.real_robot else log_time_ns, json.loads(json.dumps(T.as_logged(topic, message))))
@@ -218,10 +225,13 @@ def seed_of(contents) -> int:
     seed = contents.metadata.get("seed")
     if seed is None:
         raise FggrlError(f"{contents.path}: the log stores no seed; it cannot be replayed")
+    shown = seed if len(seed) <= 40 else seed[:40] + "..."
     if not (seed.isascii() and seed.isdigit() and len(seed) <= _MAX_SEED_DIGITS):
-        shown = seed if len(seed) <= 40 else seed[:40] + "..."
         raise NotALogFile(f"{contents.path}: the log's seed {shown!r} is not a whole number 0, 1, 2, ...: "
                           "it cannot be replayed")
+    if int(seed) > MAX_SEED:
+        raise NotALogFile(f"{contents.path}: the log's seed {shown} is beyond the seeds fggrl run takes "
+                          f"(0 to {MAX_SEED:,}): it cannot be replayed")
     return int(seed)
 
 
@@ -236,13 +246,16 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
     setup = setup_of(contents)
     machines = machines_from_metadata(md, origin=contents.path)
     recorded_backend = md.get("backend", "sim")
+    if recorded_backend not in BACKENDS:
+        raise NotALogFile(f"{contents.path}: the log names the backend {one_line(recorded_backend)[:40]!r}, not one "
+                          f"of fggrl's ({', '.join(BACKENDS)}): it cannot be replayed")
     backend = backend or "sim"  # every log replays on the simulated robot (a serial or physics one with its falls)
     if backend != "sim":
         raise FggrlError(f"{contents.path}: a replay runs on the simulated robot only (--backend sim), not {backend}")
     real = recorded_backend != "sim"
     survey = survey_of(contents.messages, real)
     if survey.steps == 0:
-        raise FggrlError(f"{contents.path}: the log holds no step; nothing to replay")
+        raise Verdict(f"{contents.path}: the log holds no step; nothing to replay (check fails it alike)")
     writer = ComparingWriter(_compared(messages_again(), real), real, contents.complete and not survey.halted)
     recorder = Recorder(writer)
     robot = PlaybackRobot(survey.falls, SimBackend(setup.tables)) if real else SimBackend(setup.tables, events=recorder)
@@ -258,6 +271,9 @@ def _replay(contents, messages_again, backend: str | None) -> ReplayReport:
                           not_replayed=dict(survey.skipped), recorded_backend=recorded_backend)
     if isinstance(robot, PlaybackRobot):
         report.fall_differences = robot.disagreements
+    if contents.damage:
+        n = len(contents.damage)
+        report.lost = f"{n} damaged record{'s' if n > 1 else ''} lost {'their' if n > 1 else 'its'} messages"
     if contents.recovered and not contents.closed and not contents.damage and not contents.cut_short:
         report.note = (f"{contents.path} has no footer (the run was killed, or is still being written): replayed the "
                        f"recovered part, up to its last complete record ({contents.recovered})")
@@ -273,7 +289,11 @@ def format_report(report: ReplayReport, deficient=()) -> str:
     d = report.divergence
     left_out = ", ".join(f"{t} ({n:,})" for t, n in report.not_replayed.items())
     total = report.events + sum(report.not_replayed.values())
-    if d is None:
+    if d is None and report.lost:
+        lines.append(f"replay not identical: {report.lost}, which cannot be compared; the {report.events:,} events "
+                     f"left in {report.steps} steps reproduce exactly (of the log's {total:,}; not replayed: "
+                     f"{left_out or 'none'})")
+    elif d is None:
         lines.append(f"replay identical: {report.events:,} events in {report.steps} steps reproduced exactly "
                      f"(of the log's {total:,}; not replayed: {left_out or 'none'})")
     else:

@@ -8,16 +8,18 @@ import time
 from pathlib import Path
 
 from fggrl import arguments as A
-from fggrl.errors import FggrlError, UsageError
+from fggrl.backends import BACKENDS
+from fggrl.errors import VERDICT, FggrlError, UsageError, Verdict
 from fggrl.commands import DEFAULT_SEED
 from fggrl.signals import describe, stop_on_signals
 from fggrl.view import LIVE_ADDRESS
 
 
-class RunStopped(FggrlError):
-    """The run was interrupted or failed; its log holds everything up to there."""
+class RunStopped(Verdict):
+    """The run was interrupted (exit 128 + the signal) or stopped by a fault (VERDICT); its log holds everything
+    up to there."""
 
-    def __init__(self, message: str, exit_code: int = 1):
+    def __init__(self, message: str, exit_code: int = VERDICT):
         super().__init__(message)
         self.exit_code = exit_code
 
@@ -34,9 +36,10 @@ def add_parsers(sub) -> None:
     p.add_argument("--out", help="log file (default: a new timestamped file under logs/)")
     p.add_argument("--no-plot", action="store_true", help="do not write the Fig. 4-style PNG beside the log")
     p.add_argument("--progress", action="store_true", help="show progress on stderr even when it is not a terminal")
-    p.add_argument("--backend", choices=("sim", "serial", "mujoco"), default="sim",
+    p.add_argument("--backend", choices=BACKENDS, default="sim",
                    help="the robot: the model's geometry, a serial robot, or MuJoCo physics (default: sim)")
-    p.add_argument("--port", help="serial backend: the port (/dev/ttyUSB0, socket://host:port, ...)")
+    p.add_argument("--port", type=A.serial_port,
+                   help="serial backend: the port (/dev/ttyUSB0, socket://host:port, ...)")
     p.add_argument("--dry-run", action="store_true", help="serial backend: print the commands, touch no port")
     p.add_argument("--hardware", help="hardware spec: the serial and mujoco robots, and the 3D scene's kinematics "
                                       "(default: specs/ea308-hardware.toml)")
@@ -130,6 +133,9 @@ def _run(args, stops) -> int:
 
     if args.dry_run and args.backend != "serial":
         raise UsageError("--dry-run prints the serial command stream: it needs --backend serial")
+    if args.port is not None and args.backend != "serial":
+        raise UsageError(f"--port {args.port}: the port of the serial robot, given with --backend {args.backend}, "
+                         "which has none (add --backend serial)")
     setup = Setup.load(args.experiment, args.robot, args.learning)
     machines = load_machines(*machine_files(args.machines)) if args.machines else load_machines()
     steps = args.steps or setup.experiment.total_steps
