@@ -74,7 +74,7 @@ def main() -> None:
     from fggrl.model.state import N_STATES, decode
     from fggrl.model.tables import build_tables
     from fggrl.physics.robot import PhysicsRobot
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.specs.robot import load_robot
 
     robot = load_robot()

@@ -43,7 +43,7 @@ def robot():
 @pytest.fixture(scope="module")
 def specs():
     """The shipped hardware spec and its [physics] table (the physics tests; they skip without mujoco)."""
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
 
     return load_physics()
 

@@ -113,10 +113,11 @@ def warm(argv: list[str]) -> None:
     import fggrl.cli
     from fggrl.episode import Setup
     from fggrl.kernel.run import load_compiled
+    from fggrl.runtime.models import compiled
 
     fggrl.cli.build_parser().parse_args(argv)  # every command module imported, the arguments good
     setup = Setup.load()
-    load_compiled(setup)  # the compiled kernel, loaded from its cache
+    load_compiled(setup, compiled())  # the compiled kernel, loaded from its cache
     setup.tables  # the tables of the shipped robot (fggrl.model.tables.build_tables keeps them)
     for module in HEAVY.get(argv[0], ()):
         importlib.import_module(module)

@@ -159,7 +159,7 @@ def test_compare_json_names_its_tolerances_the_switches_alone_and_a_fitted_borde
     """``--robots 3`` on a small sample: every drawn parameter with its range; the switch-only rule with its own
     counts and crossing; the crossing a logistic fit whose cluster-bootstrap band holds it and stays within a few
     cm of the border (the pointwise bands once gave 0.68 to 13.09 cm at this size)."""
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
 
     _, phys = load_physics()
     assert main(["physics", "compare", "--samples", "120", "--transitions", "30", "--robots", "3", "--jobs", "2",

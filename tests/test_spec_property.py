@@ -20,7 +20,7 @@ from work import lines_run
 def _loaders():
     from fggrl.batch.sweep import load_sweep
     from fggrl.hardware import load_hardware
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.runtime.models import load_machine
     from fggrl.specs.experiment import load_experiment
     from fggrl.specs.learning import load_learning

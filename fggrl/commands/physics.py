@@ -133,7 +133,7 @@ def add_parsers(sub) -> None:
 
 def run_mjcf(args) -> int:
     from fggrl.physics.mjcf import mjcf
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.physics.variation import NOMINAL, draw
     from fggrl.specs.robot import load_robot
 
@@ -186,7 +186,7 @@ def run_compare(args) -> int:
 
     require("mujoco", "physics", "physics compare")
     from fggrl.physics.compare import compare_states, compare_transitions
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.specs.robot import load_robot
 
     if args.plot:
@@ -242,7 +242,7 @@ def run_gaits(args) -> int:
     require("mujoco", "physics", "physics gaits")
     from fggrl.model.tables import build_tables
     from fggrl.physics.gaits import catalogue, select, walk_gaits
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.specs.robot import load_robot
 
     if args.plot:
@@ -314,7 +314,7 @@ def run_render(args) -> int:
     from fggrl.model.state import fmt
     from fggrl.physics.render import Clip, render_frames, write_clip
     from fggrl.physics.robot import PhysicsRobot
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.physics.variation import NOMINAL, draw
     from fggrl.specs.paths import output_file
     from fggrl.specs.robot import load_robot
@@ -408,7 +408,7 @@ def run_sensitivity(args) -> int:
 
     require("mujoco", "physics", "physics sensitivity")
     from fggrl.physics.sensitivity import PARAMETERS, sensitivity
-    from fggrl.physics.spec import load_physics
+    from fggrl.hardware.spec import load_physics
     from fggrl.specs.robot import load_robot
 
     names = args.parameters or PARAMETERS

@@ -50,15 +50,16 @@ def run(args) -> int:
 
     if args.backend == "mujoco":
         require("mujoco", "physics", "--backend mujoco (the default; --backend sim needs nothing)")
-    from fggrl.physics.study import CATEGORIES, run_study
+    from fggrl.physics.study import CATEGORIES, load_study, run_study
 
     from fggrl.batch.overrides import UnknownKey
     from fggrl.commands.montecarlo import job_count, parse_sets
     from fggrl.view.live import open_live
 
     overrides = parse_sets(args.set)
+    load_study(args.study)  # a malformed study spec is refused before any episode
     if args.hardware and args.backend == "sim":  # the sim robot has no servos, but a wrong file is still refused
-        from fggrl.physics.spec import load_physics
+        from fggrl.hardware.spec import load_physics
 
         load_physics(args.hardware)
     live = open_live(args.live, name="fggrl robot-study")  # a port in use: the study does not start

@@ -71,7 +71,7 @@ def _backend(args, setup, recorder):
 
         require("mujoco", "physics", "--backend mujoco")
         from fggrl.backends.mujoco import MujocoBackend
-        from fggrl.physics.spec import load_physics
+        from fggrl.hardware.spec import load_physics
 
         return MujocoBackend(setup.robot, *load_physics(args.hardware), events=recorder, seed=args.seed)
     try:

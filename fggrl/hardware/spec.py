@@ -282,5 +282,17 @@ def load_hardware(path: Path | str | None = None) -> Hardware:
     return hw
 
 
+def load_physics(path: Path | str | None = None):
+    """The hardware spec and its physics table, (Hardware, fggrl.physics.spec.Physics); the shipped
+    specs/ea308-hardware.toml by default. (Here, beside the hardware, so that the physics spec imports
+    nothing of it: the physics table is validated from the raw file alone.)"""
+    from fggrl.physics.spec import physics_from_dict
+
+    path = spec_path(path, "ea308-hardware.toml")
+    raw = read_toml(path)
+    hw = hardware_from_dict(raw, path)
+    return hw, physics_from_dict(raw.get("physics"), raw, path)
+
+
 __all__ = ["Hardware", "LegHardware", "Servo", "SerialSettings", "Moves", "Pose", "Switches", "VirtualSettings",
-           "HARDWARE_SCHEMA", "hardware_from_dict", "load_hardware", "JOINTS"]
+           "HARDWARE_SCHEMA", "hardware_from_dict", "load_hardware", "load_physics", "JOINTS"]

@@ -14,12 +14,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
-from pathlib import Path
 
 from fggrl.errors import SpecError
-from fggrl.hardware.spec import Hardware, hardware_from_dict
-from fggrl.specs.paths import spec_path
-from fggrl.specs.schema import Field, ListOf, read_toml, validate_table
+from fggrl.specs.schema import Field, ListOf, validate_table
 
 class FallRule(StrEnum):
     """Which sensors say the robot fell (fggrl.physics.robot.fall_criterion)."""
@@ -315,12 +312,4 @@ def physics_from_dict(data: dict, hw_raw: dict, path, prefix: str = "physics") -
                    source=str(path))
 
 
-def load_physics(path: Path | str | None = None) -> tuple[Hardware, Physics]:
-    """The hardware spec and its physics table (the shipped specs/ea308-hardware.toml by default)."""
-    path = spec_path(path, "ea308-hardware.toml")
-    raw = read_toml(path)
-    hw = hardware_from_dict(raw, path)
-    return hw, physics_from_dict(raw.get("physics"), raw, path)
-
-
-__all__ = ["Physics", "Tolerances", "FallRule", "PHYSICS_SCHEMA", "physics_from_dict", "load_physics"]
+__all__ = ["Physics", "Tolerances", "FallRule", "PHYSICS_SCHEMA", "physics_from_dict"]

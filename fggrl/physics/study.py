@@ -225,7 +225,7 @@ class Study:
         """What says the study's robot fell: the hardware spec's ``physics.fall_rule``, or the model's geometry."""
         if self.backend != "mujoco":
             return "model"
-        from fggrl.physics.spec import load_physics
+        from fggrl.hardware.spec import load_physics
 
         return str(load_physics(self.hardware)[1].fall_rule)
 
@@ -254,7 +254,7 @@ def _init(study_path: str | None, robot_path, learning_path, hardware_path, back
         setups[leg] = s
     physics = None
     if backend == "mujoco":
-        from fggrl.physics.spec import load_physics
+        from fggrl.hardware.spec import load_physics
 
         physics = load_physics(hardware_path)
     _WORKER.update(spec=spec, setups=setups, physics=physics, backend=backend, hardware_path=hardware_path,
