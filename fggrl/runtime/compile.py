@@ -25,7 +25,7 @@ from fggrl.kernel import codes as c
 from fggrl.runtime.names import ANY, SEPARATOR
 
 LEG_STATES = tuple(str(s) for s in range(6))
-MAX_ALTERNATIVES = 100_000  # (leaf, trigger) alternatives of one machine, at most; the shipped supervisor has 36
+MAX_ALTERNATIVES = 100_000  # (leaf, trigger) alternatives of one machine, at most; the shipped supervisor has 34
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ def compile_supervisor(spec) -> CompiledSupervisor:
     parents = tuple(names.index(n.rsplit(SEPARATOR, 1)[0]) if SEPARATOR in n else -1 for n in names)
     triggers = tuple(dict.fromkeys(t.trigger for t in spec.transitions))
     trigger_id = {name: i for i, name in enumerate(triggers)}
-    for i, name in enumerate(c.NEEDED_TRIGGERS):
+    for name in c.NEEDED_TRIGGERS:
         if name not in spec.external:
             raise SpecError(spec.path, "machine.external", f"the episode runner fires {name!r}: list it in "
                                                            f"machine.external, with a transition from where it waits")
