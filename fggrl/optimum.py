@@ -127,7 +127,7 @@ def gait_graph(tables: Tables, speed: int, deficient: int = 0, held: int = RETUR
                      f"six legs at v={speed}: stable states, legal moves at v")
     margin = failed_leg_margins(tables, deficient, held)
     with np.errstate(invalid="ignore"):
-        stable = margin >= tables.robot.min_margin_cm - EPS
+        stable = margin >= tables.robot.stable_floor_cm
     how = "lifted" if held == RETURN else f"locked at {held}"
     if space == "fggrl":
         return Graph(tables.speeds[speed].good & stable, (moves,) * LEGS, margin, speed,

@@ -53,11 +53,10 @@ def eval_seed(seed_seq: np.random.SeedSequence, k: int) -> np.random.SeedSequenc
 def start_states(tables, speed: int, deficient: int, episodes: int) -> list[int]:
     """The evaluation starts of a task (module doc): [1 1 1 1 1 1], then states drawn by START_SEED."""
     from fggrl.learning import INITIAL
-    from fggrl.model.geometry import EPS
 
     good = np.frombuffer(tables.good_lookup[speed], dtype=np.uint8).astype(bool)
     m = tables.margins_with_deficient((deficient,) if deficient else ())[0]
-    ok = good & ~np.isnan(m) & (np.nan_to_num(m, nan=-1.0) >= tables.robot.min_margin_cm - EPS)
+    ok = good & ~np.isnan(m) & (np.nan_to_num(m, nan=-1.0) >= tables.robot.stable_floor_cm)
     ok[INITIAL] = False
     pool = np.flatnonzero(ok)
     rng = np.random.default_rng(START_SEED)
@@ -72,7 +71,6 @@ def frozen_walk(setup, table, seed, start: int, steps: int, action_set: str = "g
     no update of the table (module doc). The selection is the compiled one training used."""
     from fggrl.kernel.learner import Learner, NotGood
     from fggrl.learning import INITIAL
-    from fggrl.model.geometry import EPS
     from fggrl.specs.learning import FiveLeggedStart
 
     tables, L = setup.tables, setup.learning
@@ -81,7 +79,7 @@ def frozen_walk(setup, table, seed, start: int, steps: int, action_set: str = "g
     selector.load(table)
     margins = tables.margins_with_deficient(epoch.deficient_legs)[1]
     good = tables.good_lookup
-    min_margin = setup.robot.min_margin_cm - EPS
+    min_margin = setup.robot.stable_floor_cm
     from_initial = L.readings.five_legged_start is FiveLeggedStart.FROM_INITIAL
     n_attempts, v_cmd = L.attempts, epoch.speed
     p, five, walk = start, False, []

@@ -20,7 +20,6 @@ import statistics
 import numpy as np
 
 from fggrl.agents.classic import classic_gaits
-from fggrl.model.geometry import EPS
 from fggrl.model.state import LEGS, fmt
 from fggrl.optimum import best_cycle, failed_leg_margins, gait_graph
 
@@ -46,7 +45,7 @@ def classic(tables, leg: int, held: int, speed: int = 1) -> dict:
     out = {}
     for name, cycle in classic_gaits(leg, speed).items():
         ms = [None if np.isnan(margins[c]) else float(margins[c]) for c in cycle]
-        ok = all(m is not None and m >= tables.robot.min_margin_cm - EPS for m in ms)
+        ok = all(m is not None and m >= tables.robot.stable_floor_cm for m in ms)
         out[name] = {"stable": ok, "margins": ms, "cycle": [fmt(c, "dash", [leg]) for c in cycle],
                      "min_margin": None if None in ms else min(ms)}
     return out

@@ -469,9 +469,9 @@ class _EpisodeAudit:
         if self.simulated:
             for f in falls:
                 m = state_margin(self.robot, tuple(f["attempted"]), deficient)
-                if m is not None and m >= self.robot.min_margin_cm - EPS:
+                if m is not None and m >= self.robot.stable_floor_cm:
                     bad("fall", f"fell attempting {fmt(f['attempted'], deficient=deficient)}, which is stable ({m} cm)")
-            if rec["source"] != "reset" and (margin is None or margin < self.robot.min_margin_cm - EPS):
+            if rec["source"] != "reset" and (margin is None or margin < self.robot.stable_floor_cm):
                 bad("fall", f"P(n+1) {fmt(nxt, deficient=deficient)} is unstable but no fall was recorded")
         for detail in self.utilities.step(rec, g.get(T.UTILITY, [])) if self.utilities is not None else ():
             bad("utility-table", detail)

@@ -56,7 +56,6 @@ from fggrl.episode import Setup
 from fggrl.errors import UsageError
 from fggrl.gym import actions as A
 from fggrl.learning import INITIAL, reward_eq1, reward_eq5
-from fggrl.model.geometry import EPS
 from fggrl.model.state import LEG_STATES, LEGS, SPEEDS, decode, encode, fmt, parse
 
 MASKS = ("legal", "good")
@@ -121,7 +120,7 @@ class _Walk(gymnasium.Env):
         self.observation_space = spaces.MultiDiscrete([LEG_STATES] * LEGS + [max(SPEEDS) + 1, LEGS + 1,
                                                                              self.learning.attempts])
         self.action_space = spaces.Discrete(A.N_ACTIONS)
-        self._min_margin = self.robot.min_margin_cm - EPS
+        self._min_margin = self.robot.stable_floor_cm
         self._masks: dict[tuple[int, int], np.ndarray] = {}
         self._state = INITIAL
         self._steps = self._falls = self._attempts = self._refusals = 0

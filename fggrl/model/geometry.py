@@ -16,6 +16,7 @@ from fggrl.model.state import DIGITS, LEGS, N_STATES, RETURN
 
 STROKE_MIDDLE_POSITION = 3  # position 3 is the middle of positions 1..5
 EPS = 1e-9
+STABLE_BOUNDS = ("inclusive", "strict")
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,7 @@ class Robot:
     nominal_margin_cm: float  # the nominal margin of Eq. (1) (7 cm)
     landing_rule: str
     legs: tuple[Leg, ...]
+    stable_bound: str = "inclusive"  # section 2's "minimum margin" as margin >= 2 cm, or "strict": > 2 cm
     source: str = field(default="", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -59,6 +61,12 @@ class Robot:
     def theorem1_bound_cm(self) -> float:
         """Theorem 1: an SSRN has margin >= (P - R) / 2 (4.5 cm on the Robot-EA308)."""
         return (self.pitch_cm - self.stroke_cm) / 2
+
+    @property
+    def stable_floor_cm(self) -> float:
+        """The margin a state needs to be stable (section 2: "the minimum margin for a stable walk is 2 cm"),
+        nudged by EPS so that float margins compare as the bound reads: >= 2 cm, or > 2 cm when strict."""
+        return self.min_margin_cm + (EPS if self.stable_bound == "strict" else -EPS)
 
     def foot_y(self, leg: Leg, s: int) -> float:
         return leg.y_cm + (STROKE_MIDDLE_POSITION - s) * self.unit_cm
@@ -138,7 +146,7 @@ def state_margin(robot: Robot, legs, deficient=()) -> float | None:
 
 
 def is_stable(margin, robot: Robot) -> bool:
-    return margin is not None and not np.isnan(margin) and margin >= robot.min_margin_cm - EPS
+    return margin is not None and not np.isnan(margin) and margin >= robot.stable_floor_cm
 
 
 __all__ = ["Leg", "Robot", "support_margin", "margin_table", "state_margin", "is_stable", "LEGS"]

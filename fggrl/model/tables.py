@@ -12,7 +12,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from fggrl.model.geometry import EPS, Robot, margin_table
+from fggrl.model.geometry import Robot, margin_table
 from fggrl.model.state import DIGITS, LEGS, N_STATES, RETURN, SPEEDS
 from fggrl.model.stepping import option_matrix
 
@@ -107,7 +107,7 @@ class Tables:
 def build_tables(robot: Robot) -> Tables:
     margin = margin_table(robot)
     with np.errstate(invalid="ignore"):
-        stable = margin >= robot.min_margin_cm - EPS
+        stable = margin >= robot.stable_floor_cm
     ssrn = rule_of_neighbourhood()
     speeds = {v: classify(ssrn, v, robot.landing_rule) for v in SPEEDS}
     t = Tables(robot, margin, stable, ssrn, speeds)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fggrl.errors import SpecError
-from fggrl.model.geometry import Leg, Robot
+from fggrl.model.geometry import STABLE_BOUNDS, Leg, Robot
 from fggrl.model.stepping import LANDING_RULES
 from fggrl.specs.paths import spec_path
 from fggrl.specs.schema import Field, ListOf, check_name, load
@@ -28,6 +28,7 @@ ROBOT_SCHEMA = {
     "min_margin_cm": Field(float, minimum=0.0, maximum=LENGTH["maximum"], why=LENGTH["why"]),
     "nominal_margin_cm": Field(float, minimum=1e-6, maximum=LENGTH["maximum"], why=LENGTH["why"]),
     "landing_rule": Field(str, required=False, default="touchdown-then-retract", choices=LANDING_RULES),
+    "stable_bound": Field(str, required=False, default="inclusive", choices=STABLE_BOUNDS),
     "legs": Field(ListOf(LEG_SCHEMA, min_len=6, max_len=6)),
 }
 
@@ -58,6 +59,7 @@ def robot_from_dict(data: dict, source: str = "") -> Robot:
     legs = tuple(Leg(**leg) for leg in data["legs"])
     return Robot(name=data["name"], unit_cm=data["unit_cm"], min_margin_cm=data["min_margin_cm"],
                  nominal_margin_cm=data["nominal_margin_cm"], landing_rule=data["landing_rule"],
+                 stable_bound=data["stable_bound"],
                  legs=legs, source=source, raw=data)
 
 
