@@ -11,11 +11,11 @@ from functools import cached_property
 from pathlib import Path
 
 from fggrl.errors import FggrlError
-from fggrl.model.geometry import Robot
+from fggrl.model.geometry import EPS, Robot
 from fggrl.model.state import decode
 from fggrl.model.tables import SuccessorSets, Tables, build_tables
 from fggrl.specs.experiment import Epoch, Experiment, check_against_robot, load_experiment, resolve
-from fggrl.specs.learning import FiveLeggedSuccess, Learning, SuccessMargin, load_learning
+from fggrl.specs.learning import FiveLeggedSuccess, JudgedSteps, Learning, SuccessBound, SuccessMargin, load_learning
 from fggrl.specs.robot import load_robot
 from fggrl.specs.paths import user_path
 
@@ -135,6 +135,10 @@ def epoch_succeeded(records: list[StepRecord], epoch: Epoch, learning: Learning)
       robot lay on its switches within that step. Section 7 says why the falls stay off the
       figures ("the attempts are not considered as real steps"), not that they were stable.
 
+    Reading ``judged_steps``: "last-ten" (the default) judges the epoch's last ten steps as numbered;
+    "last-ten-walked" the last ten that the robot walked at the commanded speed, resets and slowed steps
+    skipped. Reading ``success_bound``: "larger than 6 cm" as > 6 ("strict", the default) or >= 6.
+
     So A and C need each of their last ten steps walked without a fall and above the margin
     (reading ``success_margin = "every"``) or walked without a fall with their mean above it
     (``"mean"``). E reads ``five_legged_success``: ``"first-attempt"`` (the default) each step a
@@ -143,17 +147,24 @@ def epoch_succeeded(records: list[StepRecord], epoch: Epoch, learning: Learning)
     pattern is preserved, with occasional falls and recoveries"). No reading counts a reset. A robot
     that never rose (every step a reset) therefore never succeeds.
     """
-    s = epoch.success
-    last = epoch_records(records, epoch)[-s.last_steps:]
+    s, readings = epoch.success, learning.readings
+    judged = epoch_records(records, epoch)
+    if readings.judged_steps is JudgedSteps.LAST_TEN_WALKED:  # the last ten steps walked at the commanded speed
+        judged = [r for r in judged if walked(r) and r.v_used == r.v_commanded]
+    last = judged[-s.last_steps:]
     if len(last) < s.last_steps:
         return False
     if s.kind == "margin-above":
         if not all(walked_without_falling(r) and r.margin is not None for r in last):
             return False
         margins = [r.margin for r in last]
-        if learning.readings.success_margin is SuccessMargin.MEAN:
-            return sum(margins) / len(margins) > s.margin_cm
-        return all(m > s.margin_cm for m in margins)
+        if readings.success_bound is SuccessBound.INCLUSIVE:  # "larger than 6 cm" read as at least 6 cm
+            above = lambda m: m >= s.margin_cm - EPS  # noqa: E731
+        else:
+            above = lambda m: m > s.margin_cm  # noqa: E731
+        if readings.success_margin is SuccessMargin.MEAN:
+            return above(sum(margins) / len(margins))
+        return all(above(m) for m in margins)
     mode = learning.readings.five_legged_success
     if mode is FiveLeggedSuccess.NO_FALL:
         return all(walked_without_falling(r) for r in last)

@@ -16,13 +16,13 @@ from typing import Callable
 from fggrl.episode import Setup, StepRecord
 from fggrl.kernel.rules import NotGood
 from fggrl.learning import INITIAL, eq3_weights, reward_eq1, reward_eq5, reward_stood_five
-from fggrl.model.geometry import EPS
 from fggrl.model.state import LEGS, decode
 from fggrl.model.stepping import landing_targets, retract
 from fggrl.model.tables import SuccessorSets, Tables, neighbourhood_violations
 from fggrl.rng import uniforms_for
-from fggrl.specs.learning import (PU, Draw, Evaporation, FiveLeggedStart, FsgParams, HistoryAtReset, Learning,
-                                  MemorizedStates, NegativeRewardScale, Order, StateWeight)
+from fggrl.specs.learning import (PU, Draw, Evaporation, FiveLeggedStart, FsgParams, FsgRestore,
+                                  HistoryAtReset, Learning, MemorizedStates, NegativeRewardScale, Order,
+                                  SlowdownReward, SlowdownSelection, StateWeight)
 
 Sink = Callable[..., None] | None  # sink(kind, **fields): every utility update, for the log
 REFUSED = -1  # a memorized transition was drawn but does not fit the speed in use (no state has this code)
@@ -52,8 +52,15 @@ def _plan(state: int, v: int, rule: str) -> tuple:
     return p1, landing, forced, drawing, code, len(landing) + len(drawing)
 
 
-def free_state_generation(state: int, v: int, tables: Tables, params: FsgParams, uniform) -> tuple[int, int]:
-    """One free state generation from ``state`` at speed ``v``: (next state code, cycles)."""
+def _beside_lifted(lifted: int) -> int:
+    """The legs with a lifted neighbour on the circle 1-2-3-4-5-6-1, as a bit mask."""
+    return sum(_BIT[i] for i in range(LEGS) if lifted & _BIT[(i - 1) % LEGS] or lifted & _BIT[(i + 1) % LEGS])
+
+
+def free_state_generation(state: int, v: int, tables: Tables, params: FsgParams, uniform,
+                          restore: FsgRestore = FsgRestore.EVERY_LIFTED) -> tuple[int, int]:
+    """One free state generation from ``state`` at speed ``v``: (next state code, cycles); ``restore``: the
+    reading fsg_restore of Step 3."""
     good = tables.good_lookup[v]
     if not good[state]:
         raise NotGood(f"free state generation needs a state good at v={v}")
@@ -72,6 +79,7 @@ def free_state_generation(state: int, v: int, tables: Tables, params: FsgParams,
     take = getattr(uniform, "take", None)
     n_land = len(landing)
     violates, bit, w, legs_in = _VIOLATES, _BIT, _W, _LEGS_IN
+    violating = restore is FsgRestore.VIOLATING
     cycles = 0
     while True:
         cycles += 1
@@ -93,7 +101,7 @@ def free_state_generation(state: int, v: int, tables: Tables, params: FsgParams,
                 code -= p1[i] * w[i]
         # Step 3: restore lifted legs with probability 0.5, a pass at a time, until the rule of neighbourhood holds
         while violates[lifted]:
-            restorable = legs_in[lifted & ~forced]
+            restorable = legs_in[lifted & ~forced & (_beside_lifted(lifted) if violating else -1)]
             for i, x in zip(restorable, take(len(restorable)) if take is not None else
                             [uniform() for _ in restorable]):
                 if x < restore_p:
@@ -336,7 +344,8 @@ class Selector:
         return items[self.uniform.choice_index(weights)]
 
     def _fsg(self, p: int, v: int) -> int:
-        q, cycles = free_state_generation(p, v, self.tables, self.L.fsg, self.uniform)
+        r = self.L.readings
+        q, cycles = free_state_generation(p, v, self.tables, self.L.fsg, self.uniform, r.fsg_restore)
         if self.trace is not None:
             self._note(q, "fsg", True, "generated", cycles=cycles)
         return q
@@ -396,7 +405,10 @@ class Selector:
         return self._fsg(p, v), "fsg"
 
     def slowdown(self, p: int) -> tuple[int, str]:
-        """Section 4.3: a step at v = 1 while P is not good at the commanded speed (never the table)."""
+        """Section 4.3: a step at v = 1 while P is not good at the commanded speed: free state generation,
+        or (reading slowdown_selection = "table") section 4.2's selection at v = 1."""
+        if self.L.readings.slowdown_selection is SlowdownSelection.TABLE:
+            return self.six_legged(p, 1)
         return self._fsg(p, 1), "fsg"
 
     def five_legged(self, p: int) -> tuple[int, str]:
@@ -455,10 +467,11 @@ def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, 
     select.trace = trace
     six_margin = tables.margins_with_deficient(())[1]
     good = tables.good_lookup
-    min_margin = robot.min_margin_cm - EPS
+    min_margin = robot.stable_floor_cm
     nominal, slowdown_r = robot.nominal_margin_cm, L.slowdown_reward
     from_initial = L.readings.five_legged_start is FiveLeggedStart.FROM_INITIAL
     fall_reward = L.readings.fall_distributes_reward
+    slowed_by_margin = L.readings.slowdown_reward is SlowdownReward.MARGIN  # a slowed step paid by Eq. (1)'s margin
     n_attempts, five_speed, give_up_r = L.attempts, L.five_speed, reward_eq5(False, L)
     update, out = table.end_of_iteration, table.out
     n_memorized = table.n_memorized_states
@@ -485,7 +498,7 @@ def run_episode(setup: Setup, seed, episode: int = 0, steps: int | None = None, 
                     q, source = select.slowdown(p)
                 m = margins[q]
                 if m is not None and m >= min_margin:
-                    r = reward_eq1(six_margin[q], v, v_cmd, nominal, slowdown_r)
+                    r = reward_eq1(six_margin[q], v_cmd if slowed_by_margin else v, v_cmd, nominal, slowdown_r)
                     update((p, q), r)
                     append(StepRecord(episode, step, name, "six", p, q, v_cmd, v, source, m, r, 1, 0,
                                       n_memorized(False), sum(map(len, out.values()))))

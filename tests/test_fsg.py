@@ -7,7 +7,7 @@ from reference import NotGood, free_state_generation
 from fggrl.model.state import INITIAL_STATE, N_STATES, encode
 from fggrl.model.stepping import is_successor
 from fggrl.rng import uniforms_for
-from fggrl.specs.learning import load_learning
+from fggrl.specs.learning import FsgRestore, load_learning
 
 import numpy as np
 import pytest
@@ -16,13 +16,15 @@ FSG = load_learning().fsg
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.integers(0, N_STATES - 1), st.sampled_from([1, 2, 3, 4]), st.integers(0, 2**32 - 1))
-def test_fsg_returns_a_legal_successor_that_is_good_at_the_speed(tables, code, v, seed):
+@given(st.integers(0, N_STATES - 1), st.sampled_from([1, 2, 3, 4]), st.integers(0, 2**32 - 1),
+       st.sampled_from(list(FsgRestore)))
+def test_fsg_returns_a_legal_successor_that_is_good_at_the_speed(tables, code, v, seed, restore):
+    # under every reading of Step 3 (fsg_restore)
     if not tables.is_good(code, v):
         with pytest.raises(NotGood):
-            free_state_generation(code, v, tables, FSG, uniforms_for(seed))
+            free_state_generation(code, v, tables, FSG, uniforms_for(seed), restore)
         return
-    q, cycles = free_state_generation(code, v, tables, FSG, uniforms_for(seed))
+    q, cycles = free_state_generation(code, v, tables, FSG, uniforms_for(seed), restore)
     assert is_successor(code, q, v, tables.rule)
     assert tables.ssrn[q] and tables.is_good(q, v)
     assert cycles >= 1

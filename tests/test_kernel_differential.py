@@ -99,7 +99,8 @@ def test_the_compiled_summary_is_the_reference_summary_over_many_seeds():
     _same_summaries({}, 60)
 
 
-@pytest.mark.parametrize("key", ["learning.readings.success_margin", "learning.readings.five_legged_success"])
+@pytest.mark.parametrize("key", ["learning.readings.success_margin", "learning.readings.five_legged_success",
+                                 "learning.readings.success_bound", "learning.readings.judged_steps"])
 def test_the_compiled_judge_under_each_reading_of_success(key):
     for value in READING_VALUES[key]:
         _same_summaries({key: value}, 12)
@@ -144,9 +145,9 @@ def _as_arrays(records, setup):
     names = [e.name for e in setup.experiment.epochs]
     R, RF = np.zeros((len(records), 12), dtype=np.int32), np.zeros((len(records), 2))
     for i, r in enumerate(records):
-        R[i, [k.R_STEP, k.R_EPOCH, k.R_FIVE, k.R_STATE, k.R_NEXT, k.R_SOURCE, k.R_ATTEMPTS, k.R_FALLS]] = (
-            r.step, names.index(r.epoch), r.legs == "five", r.state, r.next, SOURCES.index(r.source), r.attempts,
-            r.falls)
+        R[i, [k.R_STEP, k.R_EPOCH, k.R_FIVE, k.R_STATE, k.R_NEXT, k.R_SOURCE, k.R_ATTEMPTS, k.R_FALLS, k.R_VCMD,
+              k.R_V]] = (r.step, names.index(r.epoch), r.legs == "five", r.state, r.next, SOURCES.index(r.source),
+                         r.attempts, r.falls, r.v_commanded, r.v_used)
         RF[i] = (float("nan") if r.margin is None else r.margin), r.reward
     return R, RF
 
@@ -173,8 +174,9 @@ def judged_records(draw, setup):
         source = draw(st.sampled_from(SOURCES if five and not clean else SOURCES[:3]))
         falls = draw(st.integers(0, attempts if five else 0))
         margin = draw(st.sampled_from(MARGINS)) if draw(st.integers(0, 2)) else 7.5
+        v_used = 2 if five or draw(st.integers(0, 4)) else 1  # a slowed six-legged step now and then (4.3)
         out.append(StepRecord(0, step, exp.epoch_at(step).name, "five" if five else "six", states[step - 1],
-                              states[step], 1, 1, source, None if margin != margin else margin, 0.0, attempts,
+                              states[step], 2, v_used, source, None if margin != margin else margin, 0.0, attempts,
                               falls, 0, 0))
     return out
 
@@ -182,7 +184,10 @@ def judged_records(draw, setup):
 @pytest.mark.parametrize("readings", [
     {"learning.readings.success_margin": m, "learning.readings.five_legged_success": f}
     for m in READING_VALUES["learning.readings.success_margin"]
-    for f in READING_VALUES["learning.readings.five_legged_success"]], ids=lambda d: "/".join(d.values()))
+    for f in READING_VALUES["learning.readings.five_legged_success"]] + [
+    {"learning.readings.success_bound": b, "learning.readings.judged_steps": j}
+    for b in READING_VALUES["learning.readings.success_bound"]
+    for j in READING_VALUES["learning.readings.judged_steps"]], ids=lambda d: "/".join(d.values()))
 def test_the_compiled_judge_on_any_records(readings):
     from fggrl.batch.summary import summarize
 

@@ -88,13 +88,15 @@ def test_fggrl_readings_prints_the_registry(capsys):
     from fggrl.specs.learning import DEFAULT_READINGS
 
     assert main(["readings", "--json"]) == 0
-    printed = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)
+    printed = out["readings"]
     assert [{k: v for k, v in r.items() if k != "default"} for r in printed] == json.loads(json.dumps(rows()))
     assert printed == json.loads(json.dumps(graded_rows()))
+    assert {f["what"] for f in out["fixed"]} >= {"the rule of neighbourhood", "the stability margin"}
     assert main(["readings"]) == 0
     text = capsys.readouterr().out
     assert all(f"readings.{name}" in text for name in ("evaporation", "p_u", "draw", "history_at_reset"))
-    lines = [line.split() for line in text.splitlines() if line.startswith(("readings.", "selection."))]
+    lines = [line.split() for line in text.splitlines() if line.startswith(("readings.", "selection.", "robot."))]
     assert [line[2] for line in lines] == [r["grade"] for r in rows()]
     # one default per key, the shipped spec's; the departures among them named, and the point without any
     defaults = {line[0]: line[1] for line in lines if line[3] == "default"}

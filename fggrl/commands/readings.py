@@ -20,20 +20,28 @@ def graded_rows() -> list[dict]:
     shipped specs/learning.toml, which every command uses unless told otherwise."""
     from fggrl.specs.grades import rows
     from fggrl.specs.learning import load_learning
+    from fggrl.specs.robot import load_robot
 
-    shipped = load_learning()
+    shipped, robot = load_learning(), load_robot()
     constants = {"selection.memorized_state_probability": shipped.memorized_state_probability,
                  "selection.five_legged_memorized_state_probability": shipped.five_memorized_state_probability}
     out = []
     for r in rows():
         section, _, name = r["key"].partition(".")
-        value = getattr(shipped.readings, name) if section == "readings" else constants[r["key"]]
+        if section == "readings":
+            value = getattr(shipped.readings, name)
+        elif section == "robot":
+            value = getattr(robot, name)
+        else:
+            value = constants[r["key"]]
         default = value == r["value"] if isinstance(value, (bool, float, int)) else str(value) == str(r["value"])
         out.append({**r, "default": bool(default)})
     return out
 
 
 def format_table(rows: list[dict]) -> str:
+    from fggrl.specs.grades import FIXED
+
     width = max(len(r["key"]) for r in rows)
     vwidth = max(len(str(r["value"])) for r in rows)
     departing = [r for r in rows if r["default"] and r["grade"] == "departure"]
@@ -45,7 +53,10 @@ def format_table(rows: list[dict]) -> str:
                      f"{'default' if r['default'] else '':<7}  section {r['section']}: \"{r['quote']}\"")
         if r["note"]:
             lines.append(f"{'':<{width + vwidth + 24}}{r['note']}")
-    lines += ["", f"default: the value of specs/learning.toml, which every command uses unless told otherwise. "
+    lines += ["", "Fixed by the text, one reading each (fggrl.specs.grades.FIXED):"]
+    for what, g in FIXED.items():
+        lines += [f"  {what}: section {g.section}: \"{g.quote}\"", f"    {g.note}"]
+    lines += ["", f"default: the value of specs/learning.toml (robot.*: specs/ea308.toml), which every command uses unless told otherwise. "
                   f"The defaults make {len(departing)} departure{'' if len(departing) == 1 else 's'} from the text"
                   + (f" ({', '.join(r['key'] for r in departing)}); the point with none is the defaults with "
                      f"{instead}." if departing else "."), SHORTHAND_NOTE]
@@ -56,5 +67,12 @@ def run(args) -> int:
     import json
 
     table = graded_rows()
-    print(json.dumps(table, indent=2) if args.json else format_table(table))
+    if args.json:
+        from fggrl.specs.grades import FIXED
+
+        fixed = [{"what": w, "grade": str(g.grade), "section": g.section, "quote": g.quote, "note": g.note}
+                 for w, g in FIXED.items()]
+        print(json.dumps({"readings": table, "fixed": fixed}, indent=2))
+    else:
+        print(format_table(table))
     return 0

@@ -152,7 +152,7 @@ def run_episode(rng, MI, AUTO, ALT_PTR, ALT_DEST, GRD_PTR, GRD_ID, GRD_WANT, ACT
                     p, q = CTX[C_P], CTX[C_Q]
                     if a == A_REWARD_SIX:  # Eq. (1) from the six-legged margin (the robot does not know a leg failed)
                         five, source = False, CTX[C_SOURCE]
-                        r = k.reward_eq1(SIXM[q], CTX[C_V], CTX[C_VCMD], PF[k.F_NOMINAL], PF[k.F_SLOWDOWN])
+                        r = k.reward_six(SIXM[q], CTX[C_V], CTX[C_VCMD], PF, PI)
                     elif a == A_REWARD_FIVE:  # Step 2: Eq. (5), or section 8's blend
                         five, source, r = True, CTX[C_SOURCE], k.reward_stood_five(EPM[ce, q], PF, PI)
                     else:  # Step 6: give up, reward -1.5 over the history, clear it, stand at [1 1 1 1 1 1]

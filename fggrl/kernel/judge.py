@@ -13,10 +13,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from fggrl.kernel.rules import R_ATTEMPTS, R_FALLS, R_FIVE, R_NEXT, R_SOURCE, R_STATE, SRC_RESET
+from fggrl.kernel.rules import R_ATTEMPTS, R_FALLS, R_FIVE, R_NEXT, R_SOURCE, R_STATE, R_V, R_VCMD, SRC_RESET
 
-# C: int64[criteria, 5], one row per epoch with a success criterion
-C_FIRST, C_LAST, C_KIND, C_LAST_STEPS, C_MODE = range(5)
+EPS = 1e-9  # fggrl.model.geometry.EPS: a margin of 6 cm computed as 5.999... still counts as 6 (inclusive)
+# C: int64[criteria, N_C], one row per epoch with a success criterion; C_INCLUSIVE: readings.success_bound,
+# C_WALKED: readings.judged_steps
+C_FIRST, C_LAST, C_KIND, C_LAST_STEPS, C_MODE, C_INCLUSIVE, C_WALKED = range(7)
+N_C = 7
 KIND_MARGIN, KIND_FIVE = 0, 1  # section 6: "margin-above" (A, C), five-legged (E)
 MARGIN_EVERY, MARGIN_MEAN = 0, 1  # readings.success_margin
 FIVE_FIRST_ATTEMPT, FIVE_NO_FALL, FIVE_NO_RESET = 0, 1, 2  # readings.five_legged_success
@@ -36,22 +39,40 @@ def _clean(R, i):  # fggrl.batch.summary._clean: a first-attempt five-legged ste
     return R[i, R_FIVE] == 1 and R[i, R_ATTEMPTS] == 1 and R[i, R_SOURCE] != SRC_RESET
 
 
+@njit(cache=True, inline="always")
+def _above(m, margin_cm, inclusive):  # section 6's "larger than 6 cm", or its inclusive reading
+    return m >= margin_cm - EPS if inclusive else m > margin_cm
+
+
 @njit(cache=True)
-def _succeeded(R, RF, lo, hi, kind, mode, n, margin_cm):
-    """fggrl.episode.epoch_succeeded over the epoch's rows lo .. hi - 1."""
-    if hi - lo < n:
+def _succeeded(R, RF, lo, hi, kind, mode, n, margin_cm, inclusive, walked_only, rows):
+    """fggrl.episode.epoch_succeeded over the epoch's rows lo .. hi - 1; ``rows`` is room for the judged ones."""
+    m = 0
+    if walked_only:  # the last n steps walked at the commanded speed (no reset, no slowed step)
+        i = hi - 1
+        while i >= lo and m < n:
+            if _walked(R, i) and R[i, R_V] == R[i, R_VCMD]:
+                rows[n - 1 - m] = i
+                m += 1
+            i -= 1
+    else:
+        for i in range(max(lo, hi - n), hi):
+            rows[m] = i
+            m += 1
+    if m < n:
         return False
-    a = hi - n
     if kind == KIND_MARGIN:
         total = 0.0
-        for i in range(a, hi):
+        for j in range(n):
+            i = rows[j]
             if not _walked(R, i) or R[i, R_FALLS] != 0 or RF[i, 0] != RF[i, 0]:
                 return False
-            if mode == MARGIN_EVERY and not RF[i, 0] > margin_cm:
+            if mode == MARGIN_EVERY and not _above(RF[i, 0], margin_cm, inclusive):
                 return False
             total += RF[i, 0]  # in record order, as the reference's sum()
-        return mode == MARGIN_EVERY or total / n > margin_cm
-    for i in range(a, hi):
+        return mode == MARGIN_EVERY or _above(total / n, margin_cm, inclusive)
+    for j in range(n):
+        i = rows[j]
         if mode == FIVE_NO_FALL:
             ok = _walked(R, i) and R[i, R_FALLS] == 0
         elif mode == FIVE_NO_RESET:
@@ -100,7 +121,8 @@ def summarize(R, RF, n_rows, C, CM, O, OF):
         out = O[c]
         out[:] = 0
         out[O_CYCLE_STEP] = out[O_CYCLE_ROW] = out[O_CYCLE_K] = out[O_CLEAN_RUN_STEP] = -1
-        out[O_SUCCESS] = _succeeded(R, RF, lo, hi, kind, C[c, C_MODE], n, CM[c])
+        out[O_SUCCESS] = _succeeded(R, RF, lo, hi, kind, C[c, C_MODE], n, CM[c], C[c, C_INCLUSIVE],
+                                    C[c, C_WALKED], np.empty(n, dtype=np.int64))
         a = max(lo, hi - n)  # the judged last steps (fewer when the epoch was cut short)
         if kind == KIND_MARGIN:
             total = 0.0

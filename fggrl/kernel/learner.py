@@ -161,8 +161,7 @@ class Learner:
 
     def reward_six(self, margin: float, v_used: int, v_commanded: int) -> float:
         """Eq. (1) from the six-legged margin of P(n+1), or the slowdown's reward (section 4.3)."""
-        pf = self.lay.pf
-        return float(k.reward_eq1(margin, v_used, v_commanded, pf[k.F_NOMINAL], pf[k.F_SLOWDOWN]))
+        return float(k.reward_six(margin, v_used, v_commanded, self.lay.pf, self.lay.pi))
 
     def reward_stood_five(self, margin: float | None) -> float:
         """Eq. (5) for a five-legged step the robot stood, or section 8's blend (a reading)."""

@@ -33,8 +33,9 @@ N_PF = 16
 # PI: int64 parameters; readings as the codes of fggrl.kernel.arrays
 (I_HISTORY, I_ATTEMPTS, I_FIVE_SPEED, I_EVAP, I_EVAP_BEFORE, I_INIT_BEFORE, I_NEG_SCALE, I_PU, I_GREEDY,
  I_TARGETS6, I_TARGETS5, I_INCOMING6, I_INCOMING5, I_OWN6, I_OWN5, I_FROM_INITIAL, I_FALL_REWARD,
- I_CLEAR_AT_RESET, I_N_STEPS, I_INITIAL, I_BLENDED, I_EVERY_LEGAL, I_MAX_EVENTS) = range(23)
-N_PI = 23
+ I_CLEAR_AT_RESET, I_N_STEPS, I_INITIAL, I_BLENDED, I_EVERY_LEGAL, I_MAX_EVENTS, I_FSG_VIOLATING, I_SLOW_MARGIN,
+ I_SLOW_TABLE) = range(26)
+N_PI = 26
 EVAP_ALL, EVAP_ALL_BUT_TAKEN, EVAP_ALL_BUT_REWARDED, EVAP_NONE = 0, 1, 2, 3
 SCALE_ONE_MINUS_U, SCALE_U, SCALE_NONE = 0, 1, 2
 PU_MEAN, PU_SUM_CAPPED, PU_MAX = 0, 1, 2
@@ -463,8 +464,9 @@ def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W
 
 
 @njit(cache=True, inline="always")
-def _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRATCH):
-    """Free state generation (section 3.2, Steps 1-4), drawing in the order of docs/kernel.md."""
+def _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, restore, SCRATCH, violating):
+    """Free state generation (section 3.2, Steps 1-4), drawing in the order of docs/kernel.md. Reading
+    ``violating`` (fsg_restore): Step 3 puts back only lifted legs with a lifted neighbour."""
     if not GOOD[v, p]:
         return NOT_GOOD
     base, p1, landing = SCRATCH[0], SCRATCH[1], SCRATCH[2]
@@ -504,6 +506,8 @@ def _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, rest
         # Step 3: restore lifted legs with probability 0.5, a pass at a time, until the rule of neighbourhood holds
         while VIOLATES[lifted]:
             restorable = lifted & ~forced
+            if violating:  # a lifted leg beside a lifted leg on the circle 1-2-...-6-1
+                restorable &= ((lifted << 1) | (lifted >> 5) | (lifted >> 1) | (lifted << 5)) & 63
             for i in range(LEGS):
                 if restorable & (1 << i):
                     if rng.random() < restore:
@@ -551,8 +555,10 @@ def _fsg_every_legal(rng, META, EV, p, v, DIG, LEGOPT):
 def _choose(rng, S, T, TU, META, EV, MARK, PF, PI, GOOD, DIG, LEGOPT, TARGETS, NTARGETS, LIFT, VIOLATES,
             BUF_W, BUF_Q, SCRATCH, p, v, five, slowing):
     """P* and where it came from (section 4.2 on six legs, 4.3 slowing down, section 5 Step 1 on five).
-    Under the every-legal-successor ablation (I_EVERY_LEGAL) any legal successor is a candidate on six legs."""
+    Under the every-legal-successor ablation (I_EVERY_LEGAL) any legal successor is a candidate on six legs;
+    under the reading slowdown_selection = "table" (I_SLOW_TABLE) a slowed step selects as section 4.2 does."""
     q, source = NONE, SRC_FSG
+    slowing = slowing and not PI[I_SLOW_TABLE]
     if not slowing:  # section 4.3: a slowdown step never uses the table
         q = _memorized_transition(rng, S, T, TU, META, EV, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v,
                                   not five and not PI[I_EVERY_LEGAL])
@@ -567,7 +573,8 @@ def _choose(rng, S, T, TU, META, EV, MARK, PF, PI, GOOD, DIG, LEGOPT, TARGETS, N
         if PI[I_EVERY_LEGAL]:
             q = _fsg_every_legal(rng, META, EV, p, v, DIG, LEGOPT)
         else:
-            q = _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, PF[F_RESTORE], SCRATCH)
+            q = _fsg(rng, META, EV, p, v, GOOD, DIG, TARGETS, NTARGETS, LIFT, VIOLATES, PF[F_RESTORE], SCRATCH,
+                     PI[I_FSG_VIOLATING])
         source = SRC_FSG
     return q, source
 
@@ -581,6 +588,14 @@ def reward_eq1(margin, v_used, v_commanded, nominal, slowdown):
         return slowdown
     x = 2.0 / (1.0 + np.exp(nominal - margin))
     return x - 1.0 if margin >= nominal else x - 1.5
+
+
+@njit(cache=True, inline="always")
+def reward_six(margin, v_used, v_commanded, PF, PI):
+    """Eq. (1) for a six-legged step; a slowed step (section 4.3) earns the third line, -1.5, or under the
+    reading slowdown_reward = "margin" the first two, as a step at the commanded speed."""
+    v = v_commanded if PI[I_SLOW_MARGIN] else v_used
+    return reward_eq1(margin, v, v_commanded, PF[F_NOMINAL], PF[F_SLOWDOWN])
 
 
 @njit(cache=True)

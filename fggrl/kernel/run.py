@@ -24,13 +24,13 @@ _WHERE = cache.prepare()  # (fggrl.kernel has done it; this gives the folder)
 from fggrl.batch.summary import EpisodeSummary, FiveLegged  # noqa: E402
 from fggrl.episode import SOURCES, Setup, StepRecord  # noqa: E402
 from fggrl.learning import INITIAL, eq3_weights  # noqa: E402
-from fggrl.model.geometry import EPS  # noqa: E402
 from fggrl.model.state import DIGITS, LEGS, N_STATES, SPEEDS  # noqa: E402
 from fggrl.model.stepping import landing_targets, leg_options  # noqa: E402
 from fggrl.model.tables import neighbourhood_violations  # noqa: E402
 from fggrl.specs.learning import (PU, Draw, Evaporation, FiveLeggedReward, FiveLeggedStart,  # noqa: E402
-                                  FiveLeggedSuccess, HistoryAtReset, MemorizedStates, NegativeRewardScale, Order,
-                                  StateWeight, SuccessMargin)
+                                  FiveLeggedSuccess, FsgRestore, HistoryAtReset, JudgedSteps,
+                                  MemorizedStates, NegativeRewardScale, Order, SlowdownReward, SlowdownSelection,
+                                  StateWeight, SuccessBound, SuccessMargin)
 
 from fggrl.errors import MachineLivelock, MachineStuck, MoveRefused  # noqa: E402
 from fggrl.kernel import codes as c  # noqa: E402
@@ -59,6 +59,11 @@ INCOMING = _codes(StateWeight, {StateWeight.INCOMING: 1, StateWeight.OUTGOING: 0
 FROM_INITIAL = _codes(FiveLeggedStart, {FiveLeggedStart.FROM_INITIAL: 1, FiveLeggedStart.FROM_P: 0})
 CLEAR = _codes(HistoryAtReset, {HistoryAtReset.CLEAR: 1, HistoryAtReset.KEEP: 0})
 BLENDED = _codes(FiveLeggedReward, {FiveLeggedReward.BLENDED: 1, FiveLeggedReward.EQ5: 0})
+VIOLATING = _codes(FsgRestore, {FsgRestore.VIOLATING: 1, FsgRestore.EVERY_LIFTED: 0})
+SLOW_MARGIN = _codes(SlowdownReward, {SlowdownReward.MARGIN: 1, SlowdownReward.SLOWDOWN: 0})
+SLOW_TABLE = _codes(SlowdownSelection, {SlowdownSelection.TABLE: 1, SlowdownSelection.FSG: 0})
+INCLUSIVE = _codes(SuccessBound, {SuccessBound.INCLUSIVE: 1, SuccessBound.STRICT: 0})
+WALKED = _codes(JudgedSteps, {JudgedSteps.LAST_TEN_WALKED: 1, JudgedSteps.LAST_TEN: 0})
 SUCCESS_MARGIN = _codes(SuccessMargin, {SuccessMargin.EVERY: j.MARGIN_EVERY, SuccessMargin.MEAN: j.MARGIN_MEAN})
 FIVE_SUCCESS = _codes(FiveLeggedSuccess, {FiveLeggedSuccess.FIRST_ATTEMPT: j.FIVE_FIRST_ATTEMPT,
                                           FiveLeggedSuccess.NO_FALL: j.FIVE_NO_FALL,
@@ -71,7 +76,8 @@ def _criterion(epoch, readings) -> tuple[int, ...]:
         kind, mode = j.KIND_MARGIN, SUCCESS_MARGIN[readings.success_margin]
     else:
         kind, mode = j.KIND_FIVE, FIVE_SUCCESS[readings.five_legged_success]
-    return epoch.first_step, epoch.last_step, kind, epoch.success.last_steps, mode
+    return (epoch.first_step, epoch.last_step, kind, epoch.success.last_steps, mode,
+            INCLUSIVE[readings.success_bound], WALKED[readings.judged_steps])
 
 
 class KernelSetup:
@@ -116,7 +122,7 @@ class KernelSetup:
         pf[[k.F_SLOWDOWN, k.F_STABLE, k.F_GIVE_UP, k.F_MSP, k.F_MSP5, k.F_RESTORE]] = (
             L.slowdown_reward, L.stable_reward, L.give_up_reward, L.memorized_state_probability,
             L.five_memorized_state_probability, L.fsg.restore_probability)
-        pf[k.F_NOMINAL], pf[k.F_MIN_MARGIN] = robot.nominal_margin_cm, robot.min_margin_cm - EPS
+        pf[k.F_NOMINAL], pf[k.F_MIN_MARGIN] = robot.nominal_margin_cm, robot.stable_floor_cm
         pf[k.F_ROBOT_MIN_MARGIN], pf[k.F_BLEND_WEIGHT] = robot.min_margin_cm, L.blend_weight
         self.pf = pf
         pi = np.zeros(k.N_PI, dtype=np.int64)
@@ -132,9 +138,11 @@ class KernelSetup:
         pi[k.I_CLEAR_AT_RESET], pi[k.I_N_STEPS], pi[k.I_INITIAL] = CLEAR[r.history_at_reset], n_steps, INITIAL
         pi[k.I_BLENDED] = BLENDED[r.five_legged_reward]
         pi[k.I_EVERY_LEGAL] = bool(every_legal)
+        pi[k.I_FSG_VIOLATING] = VIOLATING[r.fsg_restore]
+        pi[k.I_SLOW_MARGIN], pi[k.I_SLOW_TABLE] = SLOW_MARGIN[r.slowdown_reward], SLOW_TABLE[r.slowdown_selection]
         pi[k.I_MAX_EVENTS] = machines.supervisor.max_events if machines is not None else 0
         self.pi = pi
-        self.criteria = np.array([_criterion(e, r) for e in exp.criteria], dtype=np.int64).reshape(-1, j.C_MODE + 1)
+        self.criteria = np.array([_criterion(e, r) for e in exp.criteria], dtype=np.int64).reshape(-1, j.N_C)
         self.criteria_margin = np.array([e.success.margin_cm or 0.0 for e in exp.criteria], dtype=np.float64)
         self._criteria = [(e.name, e.success.kind == "margin-above") for e in exp.criteria]  # (name, by margin)
         self._capacity, self._history = n_steps + 2, L.history  # one record a step, as the shipped machines

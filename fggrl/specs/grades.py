@@ -73,6 +73,21 @@ SUCCESS_AC = ("If the robot achieves a walk with continuous stability margin lar
 SUCCESS_E = "If the robot can achieve a continuous stable walk with five legs in the last ten steps"
 SIX_PROB = ("In case of existence of such a transition to a memorized state, the two possibilities of new "
             "transition generation are performed with equal probabilities of 0.5.")
+STEP3 = ("Step 3: Check if P'' satisfies the rule of neighborhood. If it does not satisfy, change the state of the "
+         "legs with leg-state zero to their values in P' with a probability of 0.5. Repeat this process till a "
+         "state satisfying the rule of neighborhood is obtained.")
+STEP4 = "Step 4: Check if P''' is a -1 or -2 state. If it is either -1 or -2, goto step 1."
+SLOW_R = ("The state transitions get the negative reward of -1.5 when the speed is lowered for transition "
+          "purposes. In this way memorization of the transition states are avoided.")
+SLOW_GEN = ("Once a non -1 and non -2 SSRN for the commanded speed is reached with generations according to 1 unit "
+            "per iteration, the robot can go on with the commanded speed.")
+LAST_TEN = ("If the robot achieves a walk with continuous stability margin larger than 6 cm in the last ten steps "
+            "of the epochs A and C")
+SUB = ("As a result, in one iteration, considering two units of advancement, transitions from 0 to 3, 4, or 5 are "
+       "possible.")
+COUNT_0_2 = "the legs in leg-state 0 can go to the leg-state of either 0 or 2"
+MIN_MARGIN = ("with the actual Robot-EA308 used for this paper, the minimum margin for a stable walk is 2 cm. "
+              "Therefore, throughout the paper the minimum stability margin will be taken as 2 cm")
 FIVE_PROB = ("For the case of five-legged walking, the probability of using an existing state for transition "
              "generation is made 1, rather than 0.5.")
 
@@ -189,6 +204,40 @@ READING_GRADES: dict[str, dict[object, Graded]] = {
         L.FiveLeggedSuccess.NO_RESET: _g(DEP, "6", SUCCESS_E, "a fall retried within the step allowed, against "
                                          "'continuous stable walk' (section 7's occasional falls are the robot's)"),
     },
+    # --- the model's and the supervisor's readings (sections 3.2, 4.3 and 6) ---
+    "fsg_restore": {
+        L.FsgRestore.EVERY_LIFTED: _g(LIT, "3.2, Step 3", STEP3, "each pass draws for every leg Step 2 lifted "
+                                      "(a forced lift has 0 in P' too, so it stays lifted)"),
+        L.FsgRestore.VIOLATING: _g(RD, "3.2, Step 3", STEP3, "'the legs with leg-state zero' read as those that "
+                                   "break the rule: only a lifted leg with a lifted neighbour is put back. "
+                                   "Unsure: the sentence names every zero leg, so a reviewer may call it a departure"),
+    },
+    "slowdown_reward": {
+        L.SlowdownReward.SLOWDOWN: _g(LIT, "4.3, Eq. (1)", SLOW_R),
+        L.SlowdownReward.MARGIN: _g(DEP, "4.3, Eq. (1)", SLOW_R, "a slowed step paid from its margin like any "
+                                    "other, against the third line of Eq. (1)"),
+    },
+    "slowdown_selection": {
+        L.SlowdownSelection.FSG: _g(LIT, "4.2-4.3", SLOW_GEN, "'generations according to 1 unit per iteration', "
+                                    "and 4.2: 'If the command of speed is changed at an instant, the memorized "
+                                    "transitions cannot be used'"),
+        L.SlowdownSelection.TABLE: _g(DEP, "4.2-4.3", SLOW_GEN, "a slowed step selects from the table as at "
+                                      "speed (section 4.2 at v = 1), against 'the memorized transitions cannot "
+                                      "be used'"),
+    },
+    "success_bound": {
+        L.SuccessBound.STRICT: _g(LIT, "6", LAST_TEN, "'larger than 6 cm': a margin of exactly 6 fails"),
+        L.SuccessBound.INCLUSIVE: _g(DEP, "6", LAST_TEN, "a margin of exactly 6 cm passes, against 'larger than'"
+                                     " (margins come in steps of 0.5 cm, so 6.0 happens)"),
+    },
+    "judged_steps": {
+        L.JudgedSteps.LAST_TEN: _g(LIT, "6, Table 1", LAST_TEN, "the epoch's last ten steps as Table 1 numbers "
+                                   "them (steps 91-100 of the epoch)"),
+        L.JudgedSteps.LAST_TEN_WALKED: _g(RD, "6 and 7", LAST_TEN, "'a walk ... in the last ten steps': the last "
+                                          "ten steps the robot walked at the commanded speed, a reset (section 7: "
+                                          "'the attempts are not considered as real steps') or a slowed step not "
+                                          "counted. Unsure: Table 1's step numbers favour the literal reading"),
+    },
     "five_legged_reward": {
         L.FiveLeggedReward.EQ5: _g(LIT, "6", "for the last epoch the reinforcement in Eq. (5) [is] used."),
         L.FiveLeggedReward.BLENDED: _g(DEP, "6 and 8", "for the last epoch the reinforcement in Eq. (5) [is] used.",
@@ -206,6 +255,65 @@ CONSTANT_GRADES: dict[str, dict[object, Graded]] = {
         1.0: _g(LIT, "5.1", FIVE_PROB),
         **{p: _g(DEP, "5.1", FIVE_PROB, f"{p} against the printed 1") for p in (0.5, 0.75)},
     },
+}
+
+
+# robot spec key -> value -> grade: the model's readings that live in the robot spec (section 2)
+ROBOT_GRADES: dict[str, dict[object, Graded]] = {
+    "landing_rule": {
+        "touchdown-then-retract": _g(LIT, "2 and 6", SUB, "the sub-transition to the touchdown, then the "
+                                     "retraction within the iteration; the only rule that gives section 6's tripod "
+                                     "0-5-0-5-0-5 <-> 5-0-5-0-5-0 at v = 4"),
+        "touchdown-only": _g(DEP, "2 and 3.2, Step 1", SUB, "Step 1's random {1..5-v} taken as the end position: "
+                             "0 -> 1..3 at v = 2, against 'transitions from 0 to 3, 4, or 5'; no tripod at v = 4"),
+        "section2-sentence": _g(DEP, "2", COUNT_0_2, "the count of 3-0-3-0-3-3 ('0 or 2' at v = 2): a lifted "
+                                "leg lands at v only, against 'from 0 to 3, 4, or 5' and section 6's tripod. "
+                                "Unsure: it is the paper's own sentence, for its computed count"),
+    },
+    "stable_bound": {
+        "inclusive": _g(LIT, "2", MIN_MARGIN, "a margin of 2 cm is stable; the five-legged cycle the paper "
+                        "learned (section 6) holds states of exactly 2 cm"),
+        "strict": _g(DEP, "2 and 6", MIN_MARGIN, "a margin of exactly 2 cm is a fall, against the paper's "
+                     "learned five-legged cycle, whose states [4 3 0 4 0 X] and [0 5 3 0 3 X] have 2 cm"),
+    },
+}
+
+# What the model fixes with one reading only, and why no other is honest (printed by `fggrl readings`)
+FIXED: dict[str, Graded] = {
+    "the -1 and -2 classification": _g(
+        LIT, "3.1, Theorems 2-3", "Given the speed of walk in units per iteration, a SSRN is designated as a -1 "
+        "state if it does not lead to any SSRN", "computed from the definitions; Theorems 2 and 3's patterns, "
+        "used as the test instead, mark the same states at every speed on the Robot-EA308 "
+        "(tests/test_grades.py), so the two readings are one"),
+    "the rule of neighbourhood": _g(
+        LIT, "3.1", "Considering all the legs in clockwise direction, namely in the circle of 1.2.3.4.5.6.1, if a "
+        "leg is lifted, then both the legs in the neighborhood should be supporting.",
+        "the circle is stated leg by leg"),
+    "the stability margin": _g(
+        LIT, "2 and 5.1", "The stability margin of a support polygon ... is defined as the minimum of the front "
+        "and rear stability margins.", "front and rear margins along the direction of walking, where the polygon "
+        "crosses the centre line, at the end of the retraction (5.1); the paper's figures pin it: 41,510 stable "
+        "states, Theorem 1's (P - R)/2 = 4.5 cm and the eight five-legged margins of section 6, all reproduced "
+        "by the tests"),
+    "a deficient leg": _g(
+        LIT, "5", "because of the rear-leg deficiency, either the first or the last leg-state is realized as 0, "
+        "although it is commanded as 1.", "a deficient leg never supports, whatever it is commanded; the "
+        "five-legged margins of section 6 rest on it"),
+    "free state generation from a state it cannot start from": _g(
+        LIT, "3.2 and 5", "It takes the current state, which is neither -1 nor -2, and the speed of walk in units "
+        "per iteration as the input", "on five legs a memorized state can be -1 or -2 at v = 1; Step 1.iii has "
+        "no input then, and the step gives up at once (Step 6), as no attempt can be made. On six legs section "
+        "4.3's slowdown keeps its input good"),
+    "Step 4's return to Step 1": _g(
+        LIT, "3.2, Steps 1 and 4", STEP4, "Step 1 runs again and draws each landing leg's touchdown anew. Keeping "
+        "the first touchdowns is no honest reading: from some good states no P''' of those touchdowns is good, "
+        "and free state generation never ends (13 of 1,200 sampled good states), against 'The random generation "
+        "of the next state is guaranteed to stop in finite number of cycles'"),
+    "the slowdown's speed and its end": _g(
+        LIT, "4.3", "If it is so, the speed is temporarily reduced to 1 unit per iteration till a state which is "
+        "not -1 or -2 is reached with respect to the newly commanded speed.", "v = 1 until P(n) is good at the "
+        "commanded speed; on a decrease (B to C) no state needs it, as the text says and the tests prove "
+        "exhaustively"),
 }
 
 
@@ -229,8 +337,11 @@ def check_registry() -> None:
 
 
 def grade_of(dotted: str, value) -> Graded | None:
-    """The grade of ``value`` for the spec key ``learning.readings.NAME`` or ``learning.SECTION.KEY``;
-    None where the registry has none."""
+    """The grade of ``value`` for the spec key ``learning.readings.NAME`` or ``learning.SECTION.KEY``
+    or ``robot.KEY``; None where the registry has none."""
+    if dotted.startswith("robot."):
+        table = ROBOT_GRADES.get(dotted.removeprefix("robot."))
+        return table.get(value) if table is not None and isinstance(value, str) else None
     key = dotted.removeprefix("learning.")
     if key.startswith("readings."):
         name = key.removeprefix("readings.")
@@ -256,6 +367,10 @@ def rows() -> list[dict]:
         for value, g in table.items():
             out.append({"key": f"readings.{name}", "value": value if isinstance(value, bool) else str(value),
                         "grade": str(g.grade), "section": g.section, "quote": g.quote, "note": g.note})
+    for key, table in ROBOT_GRADES.items():
+        for value, g in table.items():
+            out.append({"key": f"robot.{key}", "value": value, "grade": str(g.grade), "section": g.section,
+                        "quote": g.quote, "note": g.note})
     for key, table in CONSTANT_GRADES.items():
         for value, g in sorted(table.items()):
             out.append({"key": key, "value": value, "grade": str(g.grade), "section": g.section,

@@ -94,6 +94,32 @@ class FiveLeggedSuccess(StrEnum):  # section 6, epoch E: what makes a last step 
     NO_RESET = "no-reset"
 
 
+class FsgRestore(StrEnum):  # section 3.2, Step 3: which lifted legs a pass may put back
+    EVERY_LIFTED = "every-lifted"  # every leg Step 2 lifted ("the legs with leg-state zero")
+    VIOLATING = "violating"  # only a lifted leg with a lifted neighbour (those that break the rule)
+
+
+class SlowdownReward(StrEnum):  # section 4.3 and Eq. (1)'s third line: the reward of a slowed step
+    SLOWDOWN = "slowdown"  # -1.5 (reward.slowdown), v_unit != v_commanded
+    MARGIN = "margin"  # Eq. (1)'s first two lines, from the margin, as an ordinary step
+
+
+class SlowdownSelection(StrEnum):  # section 4.3: how a slowed step at v = 1 picks its next state
+    FSG = "fsg"  # free state generation only ("generation according to the speed of 1 unit per iteration")
+    TABLE = "table"  # section 4.2's selection at v = 1, the table included
+
+
+class SuccessBound(StrEnum):  # section 6: "larger than 6 cm"
+    STRICT = "strict"  # margin > 6
+    INCLUSIVE = "inclusive"  # margin >= 6
+
+
+class JudgedSteps(StrEnum):  # section 6: which steps are "the last ten steps" of an epoch
+    LAST_TEN = "last-ten"  # the epoch's last ten steps, as numbered (Table 1)
+    LAST_TEN_WALKED = "last-ten-walked"  # the last ten steps walked at the commanded speed (resets and slowed
+                                         # steps not counted)
+
+
 class FiveLeggedReward(StrEnum):  # the reward of a five-legged step the robot stood
     EQ5 = "eq5"  # Eq. (5): 1, whatever the margin (section 5)
     BLENDED = "blended"  # section 8's future work: Eq. (5) blended with the model's margin (fggrl.learning)
@@ -133,6 +159,12 @@ class Readings:
     success_margin: SuccessMargin = SuccessMargin.EVERY
     five_legged_success: FiveLeggedSuccess = FiveLeggedSuccess.FIRST_ATTEMPT
     five_legged_reward: FiveLeggedReward = FiveLeggedReward.EQ5
+    # the model's and the supervisor's readings (sections 3.2, 4.3 and 6; fggrl.specs.grades)
+    fsg_restore: FsgRestore = FsgRestore.EVERY_LIFTED  # section 3.2, Step 3
+    slowdown_reward: SlowdownReward = SlowdownReward.SLOWDOWN  # section 4.3, Eq. (1)
+    slowdown_selection: SlowdownSelection = SlowdownSelection.FSG  # section 4.3
+    success_bound: SuccessBound = SuccessBound.STRICT  # section 6, epochs A and C
+    judged_steps: JudgedSteps = JudgedSteps.LAST_TEN  # section 6
 
     def memorized_states(self, five: bool) -> MemorizedStates:
         return self.memorized_states_five if five else self.memorized_states_six
