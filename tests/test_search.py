@@ -75,8 +75,13 @@ def test_section6_space_holds_every_reading_and_the_literal_one():
     readings = {k.removeprefix("learning.readings.") for k in spec.space if k.startswith("learning.readings.")}
     from fggrl.specs.learning import READING_TYPES
 
+    from fggrl.search.spec import CRITERIA
+    from fggrl.specs.grades import ROBOT_GRADES
+
     # the success criteria stay literal; five_legged_reward = "blended" is section 8's future work, not section 6
-    assert readings == set(READING_TYPES) - {"success_margin", "five_legged_success", "five_legged_reward"}
+    criteria = {k.removeprefix("learning.readings.") for k in CRITERIA}
+    assert readings == set(READING_TYPES) - criteria - {"five_legged_reward"}
+    assert {f"robot.{k}" for k in ROBOT_GRADES} <= set(spec.space)  # the model's readings of the robot spec too
     assert "learning.selection.memorized_state_probability" in spec.space
     assert set(spec.literal) == set(spec.space)  # the literal reading is one point of the space
     assert spec.literal["learning.readings.p_u"] == "mean"
@@ -408,11 +413,16 @@ def test_a_level_tries_the_whole_neighbourhood_of_its_best_before_anything_farth
     assert len(near) == sum(len(v) - 1 for v in spec.space.values()) and propose.point_key(second) in near
     levels = spec.max_departures() + 1
     level = len(spec.departures(best))
-    slots = [spec.startup_trials + level + levels * j for j in range(len(near))]  # the next slots of its level
+    first = next(i for i in range(spec.startup_trials, spec.startup_trials + levels) if i % levels == level)
+    slots = [first + levels * j for j in range(len(near))]  # the next slots of its level
     taken = {propose.point_key(p) for p, _, _ in held}
     points = [propose.point_key(propose.propose(spec, i, held, taken)) for i in slots]
     assert set(points[:-1]) | {propose.point_key(second)} == near  # the best's neighbours, each once
     assert points[-1] not in near and points[-1] != propose.point_key(best)  # then the next best's neighbourhood
+    # its knock-outs first: each departure of the best put back to the text's value, before any other change
+    knockouts = {propose.point_key(p) for p in propose.neighbourhood(spec, best)
+                 if len(spec.departures(p)) < len(spec.departures(best))}
+    assert knockouts and set(points[:len(knockouts)]) == knockouts
 
 
 def test_the_shipped_profile_grades_each_value_from_the_registry():

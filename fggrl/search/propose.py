@@ -6,8 +6,9 @@ most keys have more departing values than faithful ones. After them, each slot o
 level of the front in turn (slot s of the batch starting at trial h takes level (h + s) mod (most + 1))
 and proposes a neighbour of that level's best trial: the best with one key set to another value, the
 untried ones of its neighbourhood in a seeded order, so that the whole neighbourhood of a level's best
-is tried before any point farther away (a local search for each level). A neighbour may change the
-level: a departure put back to its literal value (what that departure buys) or one added. When the
+is tried before any point farther away (a local search for each level), and its knock-outs first: the
+neighbours with a departure put back to the text's value, so a departure the fit does not need is
+found before the rest (a point one level down, as good). Other neighbours may add a departure. When the
 best's neighbourhood is all tried, the level's next best takes its place, up to its three best; past
 them a neighbour changes one or two keys at random. A level that holds no trial yet gets a random
 point of its own. No point is proposed twice.
@@ -85,9 +86,12 @@ def propose(spec: SearchSpec, index: int, held: list[tuple[dict, float, bool]], 
     level = index % (most + 1)
     at_level = [(v, d, full) for v, d, full in held if len(spec.departures(v)) == level]
     ranked = sorted(at_level, key=lambda t: (not t[2], t[1]))[:PARENTS]  # fully screened first, then by fit
-    for parent, _, _ in ranked:  # the nearest untried point first
+    for parent, _, _ in ranked:  # the nearest untried point first, its knock-outs before the rest
         near = neighbourhood(spec, parent)
-        for j in rng.permutation(len(near)):
+        order = rng.permutation(len(near))
+        fewer = len(spec.departures(parent))
+        order = sorted(order, key=lambda j: len(spec.departures(near[j])) >= fewer)  # (stable: seeded within)
+        for j in order:
             if point_key(near[j]) not in taken:
                 taken.add(point_key(near[j]))
                 return near[j]

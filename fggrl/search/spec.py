@@ -40,7 +40,8 @@ from fggrl.specs.learning import READING_SHORTHANDS
 from fggrl.specs.schema import Field, ListOf, load
 
 # The success criteria define what is measured (section 6): they stay literal and are never searched.
-CRITERIA = ("learning.readings.success_margin", "learning.readings.five_legged_success")
+CRITERIA = ("learning.readings.success_margin", "learning.readings.five_legged_success",
+            "learning.readings.success_bound", "learning.readings.judged_steps")
 STATISTICS = ("binomial-deviance",)
 
 SEARCH_SCHEMA = {
