@@ -120,6 +120,11 @@ def walked_without_falling(r: StepRecord) -> bool:
     return walked(r) and r.falls == 0
 
 
+def above(margin: float, bound_cm: float, inclusive: bool) -> bool:
+    """Section 6's "larger than 6 cm" (strict), or at least 6 cm (reading success_bound = "inclusive")."""
+    return margin >= bound_cm - EPS if inclusive else margin > bound_cm
+
+
 def epoch_succeeded(records: list[StepRecord], epoch: Epoch, learning: Learning) -> bool:
     """Section 6's success criteria, counting only the steps the robot walked.
 
@@ -158,13 +163,10 @@ def epoch_succeeded(records: list[StepRecord], epoch: Epoch, learning: Learning)
         if not all(walked_without_falling(r) and r.margin is not None for r in last):
             return False
         margins = [r.margin for r in last]
-        if readings.success_bound is SuccessBound.INCLUSIVE:  # "larger than 6 cm" read as at least 6 cm
-            above = lambda m: m >= s.margin_cm - EPS  # noqa: E731
-        else:
-            above = lambda m: m > s.margin_cm  # noqa: E731
+        inclusive = readings.success_bound is SuccessBound.INCLUSIVE
         if readings.success_margin is SuccessMargin.MEAN:
-            return above(sum(margins) / len(margins))
-        return all(above(m) for m in margins)
+            return above(sum(margins) / len(margins), s.margin_cm, inclusive)
+        return all(above(m, s.margin_cm, inclusive) for m in margins)
     mode = learning.readings.five_legged_success
     if mode is FiveLeggedSuccess.NO_FALL:
         return all(walked_without_falling(r) for r in last)

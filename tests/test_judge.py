@@ -92,3 +92,29 @@ def test_success_never_counts_a_step_that_was_not_walked(name, tail, which):
         assert all(walked(r) for r in last)
         if e.success.kind == "margin-above" or L.readings.five_legged_success is not FiveLeggedSuccess.NO_RESET:
             assert all(walked_without_falling(r) for r in last)
+
+
+def test_larger_than_6_cm_is_strict_and_the_inclusive_reading_counts_6_exactly():
+    # section 6: "continuous stability margin larger than 6 cm"; margins come in steps of 0.5 cm
+    from fggrl.specs.learning import SuccessBound
+
+    e = EPOCHS["C"]
+    at_six = epoch_of(e, [{"margin": 6.0}] + [{}] * 9)
+    assert not epoch_succeeded(at_six, e, learning())
+    assert epoch_succeeded(at_six, e, learning(success_bound=SuccessBound.INCLUSIVE))
+    below = epoch_of(e, [{"margin": 5.5}] + [{}] * 9)
+    assert not epoch_succeeded(below, e, learning(success_bound=SuccessBound.INCLUSIVE))
+
+
+def test_the_last_ten_walked_steps_skip_resets_and_slowed_steps_the_numbered_ten_do_not():
+    from fggrl.specs.learning import JudgedSteps
+
+    walked_ten = learning(judged_steps=JudgedSteps.LAST_TEN_WALKED)
+    e = EPOCHS["E"]
+    reset_among = epoch_of(e, [{}] * 4 + [{"source": "reset", "falls": 3}] + [{}] * 5)
+    assert not epoch_succeeded(reset_among, e, learning()) and epoch_succeeded(reset_among, e, walked_ten)
+    a = EPOCHS["A"]
+    slowed = epoch_of(a, [{}] * 9)
+    slowed.insert(-3, dataclasses.replace(slowed[-4], v_used=1, v_commanded=2, margin=4.5))
+    slowed = [dataclasses.replace(r, step=a.first_step + i) for i, r in enumerate(slowed[1:])]
+    assert not epoch_succeeded(slowed, a, learning()) and epoch_succeeded(slowed, a, walked_ten)
