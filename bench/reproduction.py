@@ -8,10 +8,10 @@ The run phase (its outputs in logs/reproduction/):
 1. ``fggrl search specs/searches/section6.toml --trials N --jobs 2 --json`` on a fresh storage, timed;
 2. the same with ``--jobs 1`` on another fresh storage, timed: trials, episodes and wall time of each,
    and whether the two gave the same trials, front and best (they must);
-3. for the profile's entry and the best entry of the front: the entry with each of its departures put
-   back to the literal value, one at a time, confirmed on the same held-out seeds (what each departure
-   buys); and the profile shipped at revision PREVIOUS (a search that did not count departures),
-   confirmed the same way.
+3. for the profile's entry and the best entry of the front: every one-key change of the entry (each other
+   value of each key of the space, and each other reading of the success criteria), confirmed on the same
+   held-out seeds: what each departure buys, and which reading moves which count; and the profile shipped
+   at revision PREVIOUS (a search that did not count departures), confirmed the same way.
 
 The write phase renders docs/reproduction.md (the grades table from ``fggrl.specs.grades``, the front,
 the literal reading, the knock-outs, the time and episodes) and writes the profile chosen by the rule
@@ -37,7 +37,7 @@ from fggrl.specs.paths import LOGS_DIR  # noqa: E402
 
 OUT = LOGS_DIR / "reproduction"
 SEARCH = "specs/searches/section6.toml"
-TRIALS = 400
+TRIALS = 1000
 
 
 def command(jobs: int, trials: int) -> list[str]:
@@ -61,27 +61,45 @@ def run_search(jobs: int, trials: int) -> dict:
     return result
 
 
-def knockouts(result: dict) -> dict:
-    """Each departure of the profile's and the best entry, put back to its literal value, confirmed."""
+def neighbours(result: dict) -> dict:
+    """Every one-key change of the best and the profile's entry, confirmed on the held-out seeds: each other
+    value of each key of the space (which reading moves which count, and by how much), and each other
+    reading of the success criteria (what measuring section 6 another way would give; never searched)."""
     from fggrl.search.confirm import confirm_many
     from fggrl.search.pool import EpisodePool
-    from fggrl.search.spec import load_search
+    from fggrl.search.spec import CRITERIA, load_search
+    from fggrl.specs.learning import DEFAULT_READINGS, READING_TYPES
 
     spec = load_search(ROOT / SEARCH)
+    criteria = {}
+    for key in CRITERIA:
+        name = key.removeprefix("learning.readings.")
+        kind, default = READING_TYPES[name], getattr(DEFAULT_READINGS, name)
+        criteria[key] = [v.value for v in kind if v != default]
     entries = {e["trial"]: e for e in (result["profile"], result["best"]) if e}
     points, names = [], []
     for trial, e in entries.items():
-        for key in e["departures"]:
-            points.append({**e["readings"], key: spec.text_value(key)})  # a departure's key has a literal value
-            names.append((trial, key))
+        for key, values in spec.space.items():
+            for v in values:
+                if v != e["readings"][key]:
+                    points.append({**e["readings"], key: v})
+                    names.append((trial, key, v, "space"))
+        for key, values in criteria.items():
+            for v in values:
+                points.append({**e["readings"], key: v})
+                names.append((trial, key, v, "criterion"))
     out = {}
-    if points:
-        with EpisodePool(2, spec.base.setup(spec.literal)) as pool:
-            for (trial, key), r in zip(names, confirm_many(spec, points, pool)):
-                out.setdefault(str(trial), {})[key] = {
-                    "per_1000": {k: round(1000 * v, 1) for k, v in r["rate"].items()},
-                    "deviance": round(r["deviance_per_1000"], 1), "deviance_se": round(r["deviance_se"], 1)}
-    (OUT / "knockouts.json").write_text(json.dumps(out, indent=1))
+    with EpisodePool(2, spec.base.setup(spec.literal)) as pool:
+        for (trial, key, v, kind), r in zip(names, confirm_many(spec, points, pool)):
+            values = {k: x for k, x in r["values"].items() if k in spec.space}
+            out.setdefault(str(trial), []).append({
+                "key": key, "value": v, "kind": kind, "departures": len(spec.departures(values)),
+                "per_1000": {k: round(1000 * x, 1) for k, x in r["rate"].items()},
+                "deviance": round(r["deviance_per_1000"], 1), "deviance_se": round(r["deviance_se"], 1)})
+    (OUT / "neighbours.json").write_text(json.dumps(out, indent=1))
+    knock = {trial: {n["key"]: n for n in rows if n["kind"] == "space" and n["key"] in entries[int(trial)]["departures"]
+                     and n["value"] == spec.text_value(n["key"])} for trial, rows in out.items()}
+    (OUT / "knockouts.json").write_text(json.dumps(knock, indent=1))
     return out
 
 
@@ -130,7 +148,7 @@ def main() -> None:
         same = rows[0] == rows[1] and all(one[k] == two[k] for k in ("front", "best", "profile"))
         print(f"same front, best and profile for --jobs 1 and 2: {same}", flush=True)
         t0 = time.time()
-        knockouts(two)
+        neighbours(two)
         reference()
         print(f"knock-outs and the previous profile confirmed in {time.time() - t0:.0f} s", flush=True)
         (OUT / "run.json").write_text(json.dumps({"machine_at_start": start, "machine_at_end": machine(),

@@ -11,6 +11,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "reproduction.md"
 PROFILE = ROOT / "specs" / "learning-section6.toml"
 FIGS = ("A", "C", "E", "all")
+PAPER = {"A": 891, "C": 996, "E": 685, "all": 604}  # section 6
 NOISE = " (within noise)"
 
 
@@ -112,7 +113,9 @@ def literal_section(res: dict, knock: dict) -> list[str]:
            "paper's 891, 996, 685, 604. By the registry they make "
            f"{len(lit['departures'])} departure{'s' if len(lit['departures']) != 1 else ''}"
            + (f" ({', '.join(short(k) for k in lit['departures'])}: the project reads Eq. (3)'s printed exponent "
-              "as a misprint)" if lit["departures"] else "") + "."]
+              "as a misprint)" if lit["departures"] else "") + "."
+           + (" So `specs/learning.toml` is not the literal point: that is the front's entry with 0 departures "
+              "(above), whose every value is the text's own or an honest reading of it." if lit["departures"] else "")]
     if lvl0["trial"] is not None:
         c = lvl0["confirmed"]
         out += ["", f"With no departure at all, the best point the search found (trial {lvl0['trial']}) gives A "
@@ -149,12 +152,115 @@ def unsure_note(entry: dict) -> list[str]:
             f"{len(firm)} place{'' if len(firm) == 1 else 's'}: {', '.join(firm) or 'none'}.", ""]
 
 
+def paper_intervals(res: dict) -> dict:
+    """The paper's counts with their 95% Wilson intervals at its 1000 episodes (section 6)."""
+    from fggrl.batch.stats import wilson
+
+    return {k: [1000 * x for x in wilson(PAPER[k], 1000)] for k in FIGS}
+
+
+def inside(c: dict, ci: dict) -> list[str]:
+    """The counts of a confirmed entry that fall inside the paper's intervals."""
+    return [k for k in FIGS if ci[k][0] <= c[k]["per_1000"] <= ci[k][1]]
+
+
+def intervals_section(res: dict) -> list[str]:
+    ci = paper_intervals(res)
+    out = ["The paper's counts are themselves draws of 1000 episodes. Their 95% Wilson intervals: "
+           + ", ".join(f"{k} {PAPER[k]} [{ci[k][0]:.0f}, {ci[k][1]:.0f}]" for k in FIGS)
+           + ". A reading that reproduces section 6 should put every confirmed count inside them:", "",
+           "| departures | trial | inside | outside (confirmed count against the interval) |", "|---:|---:|---|---|"]
+    hit = None
+    for e in res["front"]:
+        if e["trial"] is None:
+            continue
+        ok = inside(e["confirmed"], ci)
+        bad = [f"{k} {e['confirmed'][k]['per_1000']:.0f} vs [{ci[k][0]:.0f}, {ci[k][1]:.0f}]" for k in FIGS if k not in ok]
+        if not bad and hit is None:
+            hit = e
+        out.append(f"| {e['count']} | {e['trial']} | {', '.join(ok) or '-'} | {'; '.join(bad) or '-'} |")
+    out.append("")
+    if hit is not None:
+        out.append(f"**The fewest departures that land every count inside the paper's intervals: {hit['count']}** "
+                   f"(trial {hit['trial']}: {', '.join(short(k) for k in hit['departures']) or 'none'}).")
+    else:
+        walking = [e for e in res["front"] if e["trial"] is not None and e["confirmed"]["E"]["per_1000"] >= 100]
+        c_best = max(e["confirmed"]["C"]["per_1000"] for e in walking)
+        out.append("**No entry of the front lands every count inside the paper's intervals.** "
+                   f"C is the count that stays out: no entry that learns to walk on five legs (E at least 100) reaches C "
+                   f"{ci['C'][0]:.0f} (the best such entry confirms C {c_best:.0f}), and the one reading that "
+                   "does reach it, the landing rule of section 2's count, gives E nearly 0 (below). The text, read "
+                   "every honest way and many departing ways, does not give section 6's C; what it leaves open "
+                   "is listed under the grades (the readings) and under FIXED (the parts it pins down).")
+    return out + [""]
+
+
+def neighbour_rows(res: dict, nb: dict, entry: dict, kind: str) -> list[dict]:
+    rows = [r for r in nb.get(str(entry["trial"]), []) if r["kind"] == kind]
+    c = entry["confirmed"]
+    for r in rows:
+        r["delta"] = {k: r["per_1000"][k] - c[k]["per_1000"] for k in FIGS}
+    return rows
+
+
+def moves_section(res: dict, nb: dict) -> list[str]:
+    from fggrl.specs.grades import grade_of
+
+    entry = res["best"]
+    rows = neighbour_rows(res, nb, entry, "space")
+    if not rows:
+        return []
+    c = entry["confirmed"]
+    rows.sort(key=lambda r: (-abs(r["delta"]["C"]), -abs(r["delta"]["all"])))
+    out = [f"Every one-key change of the best entry (trial {entry['trial']}: A {counts(c)}), confirmed on the same "
+           "held-out seeds; sorted by how far it moves C. A change of about 8 in C is 2 standard errors at "
+           "C's rate (3000 episodes).", "",
+           "| change | grade | departures | A | C | E | all three | C moves | deviance / 1000 |",
+           "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        g = grade_of(r["key"], r["value"])
+        value = str(r["value"]).lower() if isinstance(r["value"], bool) else r["value"]
+        out.append(f"| {short(r['key'])} = `{value}` | {g.grade if g else '?'} | {r['departures']} | "
+                   f"{' | '.join(str(round(r['per_1000'][k])) for k in FIGS)} | {r['delta']['C']:+.0f} | "
+                   f"{r['deviance']:.1f} |")
+    big = [r for r in rows if abs(r["delta"]["C"]) >= 8]
+    up = [r for r in big if r["delta"]["C"] > 0]
+    raising = ", ".join(f"{short(r['key'])} = {r['value']}" for r in up)
+    out += ["", f"{len(big)} of the {len(rows)} changes move C by 8 or more; "
+            + (f"those that raise it: {raising}." if up else "none raises it."), ""]
+    crit = neighbour_rows(res, nb, entry, "criterion")
+    if crit:
+        out += ["What measuring section 6 another way would give (the success criteria's other readings, "
+                "never searched: they change what is counted, not the walk):", "",
+                "| criterion | grade | A | C | E | all three | C moves |", "|---|---|---:|---:|---:|---:|---:|"]
+        for r in crit:
+            g = grade_of(r["key"], r["value"])
+            out.append(f"| {short(r['key'])} = `{r['value']}` | {g.grade if g else '?'} | "
+                       f"{' | '.join(str(round(r['per_1000'][k])) for k in FIGS)} | {r['delta']['C']:+.0f} |")
+        out.append("")
+    return out
+
+
+def fixed_list() -> list[str]:
+    from fggrl.specs.grades import FIXED
+
+    out = ["What the text pins to one reading (`fggrl.specs.grades.FIXED`; `fggrl readings` prints it too):", ""]
+    for what, g in FIXED.items():
+        out.append(f"- **{what}** (section {g.section}): \"{g.quote}\" {g.note[0].upper()}{g.note[1:]}.")
+    return out + [""]
+
+
 def write_profile(res: dict, run: dict) -> None:
     from fggrl.search.front import RULE
     from fggrl.search.profile import profile_text
 
     e = res["profile"]
     c = e["confirmed"]
+    from fggrl.specs.robot import load_robot
+
+    robot = load_robot()  # a robot key of the point is not a learning constant: the commands name it
+    sets = "".join(f" --set {k}={v}" for k, v in e["readings"].items()
+                   if k.startswith("robot.") and str(getattr(robot, k.removeprefix("robot."))) != str(v))
     header = [
         "The profile of section 6 with the fewest departures from the paper, chosen from the front of",
         "`fggrl search specs/searches/section6.toml` by the stated rule (docs/reproduction.md):",
@@ -166,8 +272,8 @@ def write_profile(res: dict, run: dict) -> None:
         f"deviance {e['deviance']:.1f} per 1000 (se {e['deviance_se']:.1f}), the best entry's "
         f"{res['best']['deviance']:.1f} (se {res['best']['deviance_se']:.1f}).",
         "",
-        "    fggrl run --learning specs/learning-section6.toml",
-        "    fggrl montecarlo --learning specs/learning-section6.toml",
+        f"    fggrl run --learning specs/learning-section6.toml{sets}",
+        f"    fggrl montecarlo --learning specs/learning-section6.toml{sets}",
         "",
         "Written by bench/reproduction.py; every value that is not the text's literal one is graded below from",
         "fggrl/specs/grades.py (`fggrl readings` prints the registry). The default readings stay the default",
@@ -182,6 +288,8 @@ def write_all(out: Path) -> None:
     two = json.loads((out / "jobs2" / "result.json").read_text())
     one = json.loads((out / "jobs1" / "result.json").read_text())
     knock = json.loads((out / "knockouts.json").read_text())
+    nb_path = out / "neighbours.json"
+    nb = json.loads(nb_path.read_text()) if nb_path.exists() else {}
     run = json.loads((out / "run.json").read_text())
     res = two
     prof, best, lit = res["profile"], res["best"], res["literal"]
@@ -215,6 +323,9 @@ def write_all(out: Path) -> None:
         "| paper (section 6) | | 891 | 996 | 685 | 604 | 0 |",
         f"| default readings (`specs/learning.toml`) | {len(lit['departures'])} | {per(rates(lit))} | "
         f"{lit['deviance_per_1000']:.0f} |",
+        *([f"| literal point (0 departures, trial {res['front'][0]['trial']}) | 0 | "
+            f"{per(res['front'][0]['confirmed'])} | {res['front'][0]['deviance']:.1f} |"]
+          if res["front"][0]["trial"] is not None else []),
         f"| profile (`specs/learning-section6.toml`, trial {prof['trial']}) | {prof['count']} | "
         f"{per(prof['confirmed'])} | {prof['deviance']:.1f} |",
     ]
@@ -234,12 +345,15 @@ def write_all(out: Path) -> None:
         "",
         *grades_table(),
         "",
+        *fixed_list(),
         "## The search: the front of fit against departures",
         "",
         f"    fggrl search specs/searches/section6.toml --trials {run['trials']} --jobs 2",
         "",
-        "`specs/searches/section6.toml` names the space: every reading except the success criteria and",
-        "section 8's blended reward, and the two selection probabilities of sections 4.2 and 5; at most "
+        "`specs/searches/section6.toml` names the space: every reading of the learning rules except the success",
+        "criteria and section 8's blended reward, the two selection probabilities of sections 4.2 and 5, and the",
+        "readings of the model (the landing rule, the 2 cm bound, free state generation's Step 3) and of the",
+        "supervisor (a slowed step's reward and selection, section 4.3); at most "
         f"{res['max_departures']} departures. A trial's fit is the **summed binomial deviance** of its four counts",
         "against the paper's rates (`fggrl/search/objective.py`), per 1000 episodes: 0 is the paper itself, a",
         "reading that succeeded at the paper's rates would give about 4. The study (`fggrl/search/optimize.py`,",
@@ -247,10 +361,11 @@ def write_all(out: Path) -> None:
         "",
         "- the first trial measures the default readings; the next random points are drawn level by level (each with",
         "  a given number of departures); then each slot of a batch takes one level in turn and proposes an",
-        "  untried neighbour of that level's best trial (one key changed, in a seeded order), so the whole",
-        "  neighbourhood of a level's best is tried before any point farther away: a local search for each",
-        "  level. A neighbour may land on another level (a departure put back to the text's value, or one",
-        "  added), which is how levels fill from their neighbours. No point is proposed twice;",
+        "  untried neighbour of that level's best trial (one key changed, in a seeded order, its knock-outs",
+        "  first: a departure put back to the text's value), so the whole neighbourhood of a level's best is",
+        "  tried before any point farther away: a local search for each level. A neighbour may land on another",
+        "  level (a knock-out one level down, or a departure added), which is how levels fill from their",
+        "  neighbours, and how a departure the fit does not need is found. No point is proposed twice;",
         "- trials run in seeded batches of 8, screened together on the workers and told back in trial order,",
         "  so the trials, the front and the best are the same for any `--jobs` (the run below checks it);",
         "- **rungs**: 100 episodes on run seed 0, 200 more on seed 1, 700 more on seed 2; a trial goes on past a",
@@ -271,6 +386,15 @@ def write_all(out: Path) -> None:
         "",
         *front_table(res),
         "",
+        "The entry with 0 departures is **the literal point**: the best point the search found among those",
+        "whose every value is the text's own or one of its honest readings.",
+        "",
+        "## Within the paper's own intervals?",
+        "",
+        *intervals_section(res),
+        "## Which reading moves C",
+        "",
+        *moves_section(res, nb),
         "## The default readings, and why they fall short",
         "",
         *literal_section(res, knock),
