@@ -309,6 +309,10 @@ FIXED: dict[str, Graded] = {
         "the first touchdowns is no honest reading: from some good states no P''' of those touchdowns is good, "
         "and free state generation never ends (13 of 1,200 sampled good states), against 'The random generation "
         "of the next state is guaranteed to stop in finite number of cycles'"),
+    "the order of free state generation's draws": _g(
+        LIT, "3.2, Steps 1-3", STEP3, "each step draws its legs in the order 1 to 6 (docs/kernel.md); another "
+        "order draws other uniforms for the same legs with the same probabilities, so it changes which states "
+        "an episode of a given seed visits, never their distribution"),
     "the slowdown's speed and its end": _g(
         LIT, "4.3", "If it is so, the speed is temporarily reduced to 1 unit per iteration till a state which is "
         "not -1 or -2 is reached with respect to the newly commanded speed.", "v = 1 until P(n) is good at the "
