@@ -6,7 +6,7 @@ experiment schedules end to end and passes each log through ``fggrl check``.
 """
 
 import hypothesis.strategies as st
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
 from fggrl.backends.base import Outcome
@@ -16,6 +16,8 @@ from fggrl.episode import Setup
 from fggrl.model.state import INITIAL_STATE, decode, encode
 from fggrl.model.stepping import is_successor
 from fggrl.runtime.models import load_machines
+from fggrl.specs.learning import READING_TYPES
+from fggrl.specs.paths import SPECS_DIR
 from fggrl.runtime.recorder import MemoryWriter, Recorder
 from fggrl.runtime.supervisor import Supervisor
 from fggrl.specs.experiment import Epoch
@@ -130,6 +132,35 @@ def test_random_schedules_pass_fggrl_check(tmp_path_factory, seed, schedule, fai
                       f'keep_speed_until_first_fall = true\n')
     spec = d / "exp.toml"
     spec.write_text('name = "random"\nrobot = "ea308.toml"\nlearning = "learning.toml"\n\n' + "\n".join(epochs))
+    out = d / "run.mcap"
+    assert main(["run", "--experiment", str(spec), "--seed", str(seed), "--out", str(out), "--no-plot"]) == 0
+    assert main(["check", str(out)]) == 0
+
+
+
+READING_CHOICES = {name: ([False, True] if kind is bool else [m.value for m in kind])
+                   for name, kind in READING_TYPES.items()}
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture],
+          phases=[Phase.explicit, Phase.reuse, Phase.generate])  # no shrinking: each example is a whole run
+@given(seed=st.integers(0, 2**31),
+       readings=st.fixed_dictionaries({k: st.sampled_from(v) for k, v in READING_CHOICES.items()}))
+def test_logs_under_any_readings_pass_fggrl_check(tmp_path_factory, seed, readings):
+    """The checker rebuilds every rule under every reading (a fall's shares of the give-up reward, a
+    give-up at the first fall, a slowed step paid by its margin), so a correct run's log passes."""
+    import json
+
+    d = tmp_path_factory.mktemp("readings")
+    head = (SPECS_DIR / "learning.toml").read_text().partition("[readings]")[0]
+    lines = [f"{k} = {json.dumps(v)}" for k, v in readings.items()]  # (a JSON string or bool is TOML's too)
+    (d / "learning.toml").write_text(head + "[readings]\n" + "\n".join(lines) + "\n")
+    (d / "ea308.toml").write_text((SPECS_DIR / "ea308.toml").read_text())
+    epochs = [("A", 30, 1, ""), ("B", 10, 4, ""), ("C", 20, 2, ""), ("D", 10, 3, ""),
+              ("E", 40, 1, "deficient_legs = [6]\nkeep_speed_until_first_fall = true\n")]
+    spec = d / "exp.toml"
+    spec.write_text('name = "readings"\nrobot = "ea308.toml"\nlearning = "learning.toml"\n\n' + "\n".join(
+        f'[[epochs]]\nname = "{n}"\nsteps = {k}\nspeed = {v}\n{extra}' for n, k, v, extra in epochs))
     out = d / "run.mcap"
     assert main(["run", "--experiment", str(spec), "--seed", str(seed), "--out", str(out), "--no-plot"]) == 0
     assert main(["check", str(out)]) == 0

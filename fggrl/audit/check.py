@@ -136,8 +136,6 @@ def check_contents(contents, setup: Setup | None = None) -> Report:
             else:
                 rep.topics[topic] += 1
         return rep
-    if setup.learning.readings.fall_distributes_reward:
-        rep.notes.append("reading fall_distributes_reward is on: reward shares of falls are not audited")
     backend = contents.metadata.get("backend", "sim")
     if backend not in BACKENDS:
         rep.violations.append(Violation(None, None, "specs", f"the log names the backend {one_line(backend)[:40]!r}, "
@@ -385,7 +383,8 @@ class _EpisodeAudit:
             bad("schedule", f"epoch {rec['epoch']!r}, the experiment says {epoch.name!r}")
         if self.v_cmd is None or self.prev["epoch"] != epoch.name:
             self.v_cmd = epoch.speed_command(self.v_cmd, self.five)
-        if rec["legs"] == "five" and not self.five:
+        first_five = rec["legs"] == "five" and not self.five  # the step of the first fall
+        if first_five:
             self.five, self.v_cmd = True, epoch.speed
         if vc != self.v_cmd:
             bad("schedule", f"commanded speed {vc}, the experiment calls for {self.v_cmd}")
@@ -437,7 +436,11 @@ class _EpisodeAudit:
             if rec["attempts"] > self.L.attempts:
                 bad("five-legged", f"{rec['attempts']} attempts, the spec allows {self.L.attempts}")
             if rec["source"] == "reset":
-                if nxt != INITIAL_STATE or rec["falls"] != rec["attempts"]:
+                # reading five_legged_start = "from-initial": the first fall gives up at once, its one attempt
+                # counting as all of them (section 5's algorithm then starts at [1 1 1 1 1 1])
+                at_once = (self.L.readings.five_legged_start == "from-initial" and rec["falls"] == 1
+                           and rec["attempts"] == self.L.attempts and first_five)
+                if nxt != INITIAL_STATE or (rec["falls"] != rec["attempts"] and not at_once):
                     bad("five-legged", f"a give-up must reset to {fmt(INITIAL_STATE)} after failed attempts")
                 want_r, reward_margin = self.L.give_up_reward, None
             else:
@@ -497,8 +500,9 @@ class _EpisodeAudit:
 
 
 def _eq1(margin, v, vc, robot, L) -> float | None:
-    """Eq. (1), written out again here so the check does not share the runtime's code path."""
-    if v != vc:
+    """Eq. (1), written out again here so the check does not share the runtime's code path; a slowed step
+    (section 4.3) earns the third line, or under the reading slowdown_reward = "margin" the first two."""
+    if v != vc and L.readings.slowdown_reward == "slowdown":
         return L.slowdown_reward
     if margin is None:
         return None

@@ -60,6 +60,11 @@ class UtilityAudit:
         taken = None if reset else (state, nxt)
         hist = (self.history + [taken])[-L.history:] if taken else list(self.history)
         rewards_expected, rewards_seen, evaporations = None, [], 0
+        # reading fall_distributes_reward: each fall of the step first shares the give-up reward over the
+        # history as it stood (section 5, Eq. (5)), before the step's own update
+        falls_left = rec["falls"] if self._r("fall_distributes_reward") else 0
+        initialised = None  # the transition Eq. (2) set to 0.5 this step
+        fall_share: list = []  # what the current fall's sharing has yet to update, (index, transition)
         for ev in events:
             kind = ev["kind"]
             missing = [f for f in NEEDS[kind] if ev[f] is None]
@@ -67,6 +72,26 @@ class UtilityAudit:
                 bad.append(f"a {kind} update with no {' and no '.join(missing)}")
                 continue
             key = (tuple(ev["from"]), tuple(ev["to"])) if ev.get("from") and ev.get("to") else None
+            if kind == "reward" and rewards_expected is None and falls_left and not fall_share:
+                fall_share = [(i, t) for i, t in enumerate(self.history) if t in self.table]
+                if not fall_share:  # nothing of the history memorized: no fall shares anything any more
+                    falls_left = 0
+            if kind == "reward" and fall_share:
+                i, want = fall_share.pop(0)
+                if not fall_share:
+                    falls_left -= 1
+                if key != want:
+                    bad.append(f"a fall shared its reward with {key}, the history calls for {want}")
+                    continue
+                u, w = self.table[key], self.weights(len(self.history))[i]
+                if abs(ev["reward"] - L.give_up_reward) > TOL or abs(ev["weight"] - w) > TOL:
+                    bad.append(f"a fall's share to {key}: reward {ev['reward']}, weight {ev['weight']:.6g}; "
+                               f"Eq. (5) and Eq. (3) give {L.give_up_reward}, {w:.6g}")
+                elif abs(ev["after"] - self.expected(u, L.give_up_reward, w)) > TOL:
+                    bad.append(f"a fall's share to {key}: recorded {ev['after']:.6g}, Eq. (3) gives "
+                               f"{self.expected(u, L.give_up_reward, w):.6g}")
+                self.table[key] = ev["after"]
+                continue
             if kind == "evaporate":
                 evaporations += 1
                 if abs(ev["factor"] - L.evaporation) > TOL:
@@ -87,6 +112,7 @@ class UtilityAudit:
                 if abs(ev["after"] - L.initial) > TOL:
                     bad.append(f"initial utility {ev['after']} is not Eq. (2)'s {L.initial}")
                 self.table[key] = ev["after"]
+                initialised = key
             elif kind == "reward":
                 if rewards_expected is None:
                     rewards_expected = [(i, t) for i, t in enumerate(hist) if t in self.table]
@@ -125,8 +151,9 @@ class UtilityAudit:
             elif kind == "clear-history":
                 if not reset:
                     bad.append("history cleared at a step that is not a reset")
-        if rewards_expected is None:
-            rewards_expected = [(i, t) for i, t in enumerate(hist) if t in self.table]
+        if rewards_expected is None:  # no share recorded: what was memorized when the reward was distributed
+            late = initialised if self._r("new_transition_init") == "after-reward" else None
+            rewards_expected = [(i, t) for i, t in enumerate(hist) if t in self.table and t != late]
         rewards_expected = [t for _, t in rewards_expected]
         if rewards_seen != rewards_expected:
             bad.append(f"Eq. (3) updated {len(rewards_seen)} transitions; the last {L.history} transitions "
