@@ -98,9 +98,7 @@ def fitted_border(margins: np.ndarray, fell: np.ndarray, level: float = 0.5, see
     strata = [np.flatnonzero(group == g) for g in range(len(values))]
     found, missing = [], 0
     for _ in range(replicates):
-        state_w = np.zeros(m.size)
-        for idx in strata:
-            np.add.at(state_w, rng.choice(idx, idx.size), 1.0)
+        state_w = _resampled(rng, strata, m.size)
         robot_w = np.bincount(rng.integers(0, robots, robots), minlength=robots).astype(float)
         x = estimate(state_w, robot_w)
         if x is None:
@@ -113,6 +111,15 @@ def fitted_border(margins: np.ndarray, fell: np.ndarray, level: float = 0.5, see
         lo, hi = np.percentile(found, [2.5, 97.5])
         out["band_cm"] = [round(float(lo), 4), round(float(hi), 4)]
     return out
+
+
+def _resampled(rng, strata: list[np.ndarray], size: int) -> np.ndarray:
+    """One bootstrap replicate's weight of each sample: each stratum (the samples of one margin value) drawn
+    again with replacement, within itself."""
+    w = np.zeros(size)
+    for idx in strata:
+        np.add.at(w, rng.choice(idx, idx.size), 1.0)
+    return w
 
 
 def fitted_shift(margins: np.ndarray, base: np.ndarray, moved: np.ndarray, level: float = 0.5, seed: int = 1,
@@ -141,9 +148,7 @@ def fitted_shift(margins: np.ndarray, base: np.ndarray, moved: np.ndarray, level
     strata = [np.flatnonzero(group == g) for g in range(len(values))]
     found, missing = [], 0
     for _ in range(replicates):
-        w = np.zeros(m.size)
-        for idx in strata:
-            np.add.at(w, rng.choice(idx, idx.size), 1.0)
+        w = _resampled(rng, strata, m.size)
         y0, y1 = m50(a, w), m50(b, w)
         if y0 is None or y1 is None:
             missing += 1
