@@ -402,6 +402,13 @@ def _state_weight(S, T, TU, META, q, incoming):
 
 
 @njit(cache=True, inline="always")
+def _candidate(DIG, LEGOPT, GOOD, PI, p, q, v, five):
+    """A memorized state q may be P's next: a legal successor at v, and on six legs good at v (section 4.2;
+    any legal successor under the every-legal-successor ablation)."""
+    return _is_successor(DIG, LEGOPT, p, q, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, q] != 0)
+
+
+@njit(cache=True, inline="always")
 def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W, BUF_Q, p, v, five, probability):
     """A memorized state that is a legal successor of P, drawn by its weight, with ``probability``."""
     initial = PI[I_INITIAL]
@@ -413,7 +420,7 @@ def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W
     n = 0
     # the memorized states (each once), then those that are legal successors of P
     MARK[initial] = stamp
-    if _is_successor(DIG, LEGOPT, p, initial, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, initial] != 0):
+    if _candidate(DIG, LEGOPT, GOOD, PI, p, initial, v, five):
         BUF_Q[n] = initial
         n += 1
     s = META[OUT_HEAD]
@@ -424,13 +431,13 @@ def _memorized_state(rng, S, T, TU, META, EV, MARK, PI, GOOD, DIG, LEGOPT, BUF_W
                 q = T[k, T_DST]
                 if MARK[q] != stamp:
                     MARK[q] = stamp
-                    if _is_successor(DIG, LEGOPT, p, q, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, q] != 0):
+                    if _candidate(DIG, LEGOPT, GOOD, PI, p, q, v, five):
                         BUF_Q[n] = q
                         n += 1
                 k = T[k, T_NEXT]
         elif MARK[s] != stamp:
             MARK[s] = stamp
-            if _is_successor(DIG, LEGOPT, p, s, v) and (five or PI[I_EVERY_LEGAL] or GOOD[v, s] != 0):
+            if _candidate(DIG, LEGOPT, GOOD, PI, p, s, v, five):
                 BUF_Q[n] = s
                 n += 1
         s = S[s, NEXT]
