@@ -43,3 +43,38 @@ def test_a_strict_minimum_margin_loses_the_states_of_exactly_2_cm():
     m = state_margin(inclusive, (4, 3, 0, 4, 0, 0), deficient=(6,))
     assert m == pytest.approx(2.0)
     assert m >= inclusive.stable_floor_cm and not m >= strict.stable_floor_cm
+
+
+def test_step_4_keeping_the_touchdowns_would_never_end_from_some_good_states():
+    # FIXED's claim: "goto step 1" must draw the touchdowns anew. With them kept, P''' ranges over P' with any
+    # rule-satisfying set of lifted legs (the forced lifts among them); from these good states some draw of
+    # touchdowns leaves no such P''' good, so free state generation would loop for ever (section 3.2: "The
+    # random generation of the next state is guaranteed to stop in finite number of cycles")
+    import itertools
+
+    from fggrl.model.state import DIGITS
+    from fggrl.model.stepping import landing_targets
+
+    tables = build_tables(load_robot())
+    weights = 6 ** np.arange(5, -1, -1)
+    masks = np.arange(64)
+    lifted = (masks[:, None] >> np.arange(6)) & 1
+    rule = ~(lifted.astype(bool) & np.roll(lifted, -1, axis=1).astype(bool)).any(axis=1)
+    stuck = {}
+    for v in SPEEDS:
+        good = tables.speeds[v].good
+        stuck[v] = 0
+        for p in np.flatnonzero(good):
+            d = DIGITS[p]
+            landing = [i for i in range(6) if d[i] == 0]
+            forced = sum(1 << i for i in range(6) if d[i] and d[i] + v > 5)
+            allowed = lifted[masks[rule & ((masks & forced) == forced)]]
+            base = np.array([d[i] + v if d[i] and d[i] + v <= 5 else 0 for i in range(6)])
+            for touchdowns in itertools.product(landing_targets(v, tables.rule), repeat=len(landing)):
+                p1 = base.copy()
+                p1[landing] = touchdowns
+                if not good[((p1 * (1 - allowed)) * weights).sum(axis=1)].any():
+                    stuck[v] += 1
+                    break
+    assert stuck == {1: 264, 2: 864, 3: 0, 4: 0}
+    assert "264" in FIXED["Step 4's return to Step 1"].note

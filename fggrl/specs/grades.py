@@ -306,8 +306,8 @@ FIXED: dict[str, Graded] = {
         "4.3's slowdown keeps its input good"),
     "Step 4's return to Step 1": _g(
         LIT, "3.2, Steps 1 and 4", STEP4, "Step 1 runs again and draws each landing leg's touchdown anew. Keeping "
-        "the first touchdowns is no honest reading: from some good states no P''' of those touchdowns is good, "
-        "and free state generation never ends (13 of 1,200 sampled good states), against 'The random generation "
+        "the first touchdowns is no honest reading: from 264 good states at v = 1 and 864 at v = 2 some draw "
+        "of touchdowns leaves no good P''', and free state generation never ends (tests/test_grades.py), against 'The random generation "
         "of the next state is guaranteed to stop in finite number of cycles'"),
     "the order of free state generation's draws": _g(
         LIT, "3.2, Steps 1-3", STEP3, "each step draws its legs in the order 1 to 6 (docs/kernel.md); another "
